@@ -220,3 +220,27 @@ def test_snapshot_roundtrip(tmp_path):
     art = read_artifact(tmp_path / "s.h5")
     assert art.units["positions"] == "m" and art.units["wall_stress"] == "Pa"
     assert all(art.units[k] for k in art.data)
+
+
+def test_progress_log_reports_stress_against_target_and_throttles_chunks():
+    from flowup.dem.stage import ProgressLog
+    out: list[str] = []
+    now = [0.0]
+    pl = ProgressLog("A level 03 (300 kPa, L)", 3e5, out.append, min_interval=2.0,
+                     clock=lambda: now[0])
+    header = ("Step Atoms KinEng rke ufr sxlo sxhi sylo syhi szlo szhi "
+              "xlo[7] xhi[7] ylo[8] yhi[8] zlo[9] zhi[9]")
+    pl(header + "\n")
+    pl("1000 50 1e-9 1e-10 0.02 1e5 1e5 1.2e5 1.2e5 2.9e5 2.94e5 0 1 0 1 0 1\n")
+    pl("FLOWUP_SERVO attempt 1 chunk 1 ufr 0.02\n")
+    now[0] = 1.0
+    pl("FLOWUP_SERVO attempt 1 chunk 2 ufr 0.02\n")  # within min_interval: dropped
+    pl("FLOWUP_RESERVO attempt 1\n")  # always reported
+    pl("FLOWUP_STATE step 1 ke 0\n")  # final state: not a progress record
+    pl("WARNING something\n")
+    assert len(out) == 2
+    assert out[0].startswith(
+        "A level 03 (300 kPa, L): FLOWUP_SERVO attempt 1 chunk 1 ufr 0.02 | step 1000")
+    assert "top-wall stress 2.94e+05 Pa (target 3e+05 Pa, -2.00%)" in out[0]
+    assert "lateral mean 1.1e+05 Pa" in out[0] and "ufr 0.02" in out[0]
+    assert out[1].startswith("A level 03 (300 kPa, L): FLOWUP_RESERVO")

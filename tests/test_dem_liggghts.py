@@ -72,6 +72,38 @@ def test_chain_meets_stress_targets_with_fixed_lateral_walls(chain):
     assert len(snaps[0].radii) < 300
 
 
+def test_level_logs_progress_while_running(chain, tmp_path, caplog):
+    """The job log shows the level, steps and top-wall stress against the target as the
+    equilibrium loop advances (streamed from LIGGGHTS's output, not written at the end)."""
+    info = {"snap": "02", "level": 2, "load_kpa": 300, "branch": "L"}
+    seen_during_run: list[bool] = []
+    real = lg.run_deck
+
+    def spy(*a, **kw):
+        inner = kw["progress"]
+
+        def progress(line):
+            inner(line)
+            seen_during_run.append(bool(caplog.records))
+        return real(*a, **{**kw, "progress": progress})
+
+    with caplog.at_level("INFO", logger="flowup.dem"):
+        import unittest.mock as um
+        with um.patch.object(stage.lg, "run_deck", spy):
+            stage.run_level(chain / "level_01.restart", chain / "snap_01.h5", TINY, info,
+                            tmp_path / "l.restart", tmp_path / "s.h5", tmp_path / "l.log",
+                            case="T")
+    msgs = [r.getMessage() for r in caplog.records]
+    chunks = [m for m in msgs if "FLOWUP_SERVO" in m or "FLOWUP_HOLD" in m]
+    assert chunks, msgs
+    assert all(m.startswith("T level 02 (300 kPa, L): ") for m in chunks)
+    assert any("top-wall stress" in m and "target 3e+05 Pa" in m and "| step " in m
+               for m in chunks)
+    assert any("FLOWUP_EQUILIBRIUM" in m for m in msgs)
+    # records arrived before LIGGGHTS finished (the last lines are the state and DONE)
+    assert any(seen_during_run[:-5])
+
+
 def test_resume_after_interrupted_level(chain, tmp_path):
     """A level killed mid-run leaves no outputs; rerunning it from the previous level's
     restart file gives the same state as the uninterrupted chain."""

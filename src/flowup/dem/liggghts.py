@@ -13,8 +13,9 @@ import os
 import re
 import shutil
 import subprocess
+import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,6 +77,7 @@ def run_deck(
     log_name: str = "liggghts.log",
     timeout: float | None = None,
     nice: int | None = 10,
+    progress: Callable[[str], None] | None = None,
 ) -> RunResult:
     """Write ``deck.in`` (+ ``files``) into ``workdir`` and run LIGGGHTS on it.
 
@@ -96,6 +98,8 @@ def run_deck(
         Seconds before the run is killed (then it fails).
     nice : int, optional
         Niceness increment (shared machine).
+    progress : callable, optional
+        Called with every output line as LIGGGHTS prints it (e.g. to log progress).
 
     Raises
     ------
@@ -120,20 +124,38 @@ def run_deck(
     env = dict(os.environ, OMP_NUM_THREADS="1")
     t0 = time.perf_counter()
     with open(log_path, "w") as log:
+        proc = subprocess.Popen(
+            command("deck.in", ranks, nice), cwd=wd, stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env, text=True,
+            errors="replace", bufsize=1,
+        )
+        timed_out = threading.Event()
+
+        def kill() -> None:
+            timed_out.set()
+            proc.kill()
+
+        watchdog = threading.Timer(timeout, kill) if timeout else None
+        if watchdog is not None:
+            watchdog.daemon = True
+            watchdog.start()
         try:
-            proc = subprocess.run(
-                command("deck.in", ranks, nice),
-                cwd=wd,
-                stdout=log,
-                stderr=subprocess.STDOUT,
-                stdin=subprocess.DEVNULL,
-                env=env,
-                timeout=timeout,
-                check=False,
-            )
-            rc = proc.returncode
-        except subprocess.TimeoutExpired:
-            rc = None
+            # stream line by line: the log file fills while LIGGGHTS runs, and a progress
+            # callback can report levels and stresses to the job log (tail -f shows life)
+            assert proc.stdout is not None
+            for line in proc.stdout:
+                log.write(line)
+                log.flush()
+                if progress is not None:
+                    progress(line)
+            proc.wait()
+        finally:
+            if watchdog is not None:
+                watchdog.cancel()
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        rc = None if timed_out.is_set() else proc.returncode
     wall = time.perf_counter() - t0
     text = log_path.read_text(errors="replace")
     check_log(text, rc, log_path)

@@ -12,7 +12,8 @@ from __future__ import annotations
 import logging
 import os
 import shutil
-from collections.abc import Mapping
+import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -58,6 +59,79 @@ class LevelResult:
     reservo: int
 
 
+# thermo column names as LIGGGHTS prints them (it drops the v_/c_ prefixes of the deck)
+WALL_STRESS_COLUMNS = ("sxlo", "sxhi", "sylo", "syhi", "szlo", "szhi")
+
+
+class ProgressLog:
+    """Turn LIGGGHTS output lines into progress records while a deck runs.
+
+    Keeps the latest thermo row and, at each marker of the equilibrium loop
+    (``FLOWUP_SERVO`` / ``FLOWUP_HOLD`` chunks, at most one per ``min_interval`` seconds;
+    ``FLOWUP_RELAXED``, ``FLOWUP_RESERVO``, ``FLOWUP_EQUILIBRIUM`` always), emits one line:
+    phase, step, top-wall stress against the target, the mean lateral stress and the
+    unbalanced-force ratio.
+
+    Parameters
+    ----------
+    label : str
+        Prefix of every record (``"level 05 (500 kPa)"``).
+    target_stress : float
+        Servo target, Pa.
+    emit : callable
+        Receives each record (``logging.Logger.info``).
+    min_interval : float
+        Seconds between two chunk records.
+    clock : callable
+        Monotonic clock, s (injectable for tests).
+    """
+
+    def __init__(self, label: str, target_stress: float, emit: Callable[[str], Any],
+                 min_interval: float = 2.0, clock: Callable[[], float] = time.monotonic):
+        self.label, self.target, self.emit = label, float(target_stress), emit
+        self.min_interval, self.clock = float(min_interval), clock
+        self.columns: tuple[str, ...] = ()
+        self.row: dict[str, float] = {}
+        self.last_emit = -np.inf
+
+    def __call__(self, line: str) -> None:
+        parts = line.split()
+        if not parts:
+            return
+        if parts[0] == "Step":
+            self.columns = tuple(c.removeprefix("v_").removeprefix("c_") for c in parts)
+            return
+        if self.columns and len(parts) == len(self.columns):
+            try:
+                self.row = dict(zip(self.columns, map(float, parts), strict=True))
+                return
+            except ValueError:
+                pass
+        marker = parts[0]
+        if not marker.startswith("FLOWUP_") or marker in ("FLOWUP_STATE", "FLOWUP_DONE"):
+            return
+        chunk = marker in ("FLOWUP_SERVO", "FLOWUP_HOLD")
+        now = self.clock()
+        if chunk and now - self.last_emit < self.min_interval:
+            return
+        self.last_emit = now
+        self.emit(f"{self.label}: {' '.join(parts)}{self._state()}")
+
+    def _state(self) -> str:
+        r = self.row
+        if "Step" not in r:
+            return ""
+        out = f" | step {int(r['Step'])}"
+        if all(c in r for c in WALL_STRESS_COLUMNS):
+            top = r["szhi"]
+            lateral = np.mean([r[c] for c in WALL_STRESS_COLUMNS[:4]])
+            out += (f", top-wall stress {top:.5g} Pa (target {self.target:.5g} Pa, "
+                    f"{top / self.target - 1.0:+.2%}), lateral mean {lateral:.5g} Pa")
+        if "ufr" in r:
+            out += f", ufr {r['ufr']:.3g}"
+        return out
+
+
 def make_packing(dem: Mapping[str, Any]) -> Packing:
     """Generate the initial packing of a resolved ``dem`` section (pure)."""
     return generate_packing(dem["box_length"], dem["rmin"], dem["rmax"],
@@ -91,11 +165,12 @@ def _workdir(out: Path, tag: str) -> Path:
 
 def _run(template: str, params: dk.DeckParams, files: Mapping[str, Any], restart_out: Path,
          liggghts_log: Path, deck_out: Path | None, ranks: int, tag: str,
-         timeout: float | None) -> tuple[str, lg.FinalState, lg.Dump, float, Path]:
+         timeout: float | None, progress: ProgressLog | None = None,
+         ) -> tuple[str, lg.FinalState, lg.Dump, float, Path]:
     deck_text = dk.render_deck(template, params)
     wd = _workdir(restart_out, tag)
     try:
-        res = lg.run_deck(deck_text, wd, files, ranks=ranks, timeout=timeout)
+        res = lg.run_deck(deck_text, wd, files, ranks=ranks, timeout=timeout, progress=progress)
     except lg.LiggghtsError:
         failed = Path(f"{liggghts_log}.failed")
         if (wd / "liggghts.log").exists():
@@ -156,8 +231,11 @@ def prepare(data_path: str | os.PathLike, dem: Mapping[str, Any], restart_out: s
     params = dk.deck_params(dem, "prepare", sigma, lo, hi, float(np.mean(np.pi * rad**2)),
                             case, __version__, 0)
     files = {"packing.data": Path(data_path), **dk.wall_plates(lo, hi)}
+    progress = ProgressLog(f"{case} level 00 (hydrostatic {sigma:.6g} Pa)", sigma, log.info)
+    log.info("%s level 00: %d spheres, hydrostatic target %.6g Pa, %d rank(s)", case, len(ids),
+             sigma, ranks)
     text, state, dump, wall, wd = _run("prepare.in.j2", params, files, restart_out,
-                                       liggghts_log, deck_out, ranks, "00", timeout)
+                                       liggghts_log, deck_out, ranks, "00", timeout, progress)
     tol = float(dem["stress_tolerance"])
     rel = np.abs(state.wall_stress / sigma - 1.0)
     if np.any(rel > tol):
@@ -219,8 +297,12 @@ def run_level(prev_restart: str | os.PathLike, prev_snapshot: str | os.PathLike,
     params = dk.deck_params(dem, "level", sigma, lo, hi, float(np.mean(np.pi * prev.radii**2)),
                             case, __version__, level)
     files = {"in.restart": Path(prev_restart), **dk.wall_plates(lo, hi)}
+    progress = ProgressLog(f"{case} level {level:02d} ({info['load_kpa']} kPa, "
+                           f"{info['branch']})", sigma, log.info)
+    log.info("%s level %02d: from step %d, top-wall target %.6g Pa, %d rank(s)", case, level,
+             prev.step, sigma, ranks)
     text, state, dump, wall, wd = _run("level.in.j2", params, files, restart_out, liggghts_log,
-                                       deck_out, ranks, f"{level:02d}", timeout)
+                                       deck_out, ranks, f"{level:02d}", timeout, progress)
     tol = float(dem["stress_tolerance"])
     rel = abs(state.wall_stress[5] / sigma - 1.0)
     if rel > tol:
