@@ -15,6 +15,11 @@ profiles:
     box_length: 1.0e-2       # m (the paper: L = 1 cm, ~12 000 spheres)
     grid_n: 200
 
+# ParaView sidecars (NAME.xdmf [+ NAME.viz.h5]) beside the dem, pore and flow artifacts;
+# switching them reruns nothing (docs/artifacts.md). On the paper profile flow sidecars
+# take ~0.2 GB per solve: consider `flow: false`.
+viewable: {dem: true, pore: true, flow: true}
+
 # Settings shared by all cases; a case overrides any of them.
 defaults:
   dem:

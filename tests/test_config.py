@@ -161,3 +161,12 @@ def test_validate_cli(tmp_path, cfg, capsys):
     broken.write_text("cases: [unclosed")
     assert main([str(broken)]) == 1
     assert "not valid YAML" in capsys.readouterr().err
+
+
+def test_viewable_defaults_from_schema_and_overrides():
+    from flowup.config import viewable
+
+    assert viewable({}) == {"dem": True, "pore": True, "flow": True}
+    assert viewable({"viewable": {"flow": False}}) == {"dem": True, "pore": True, "flow": False}
+    with pytest.raises(ConfigError, match=r"key 'viewable'.*\['stokes'\].*allowed"):
+        viewable({"viewable": {"stokes": False}})

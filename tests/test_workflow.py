@@ -54,8 +54,41 @@ def test_thin_run_produces_every_stage(run):
         assert table["porosity"].between(0.2, 0.6).all()
 
 
+def test_stage_artifacts_get_paraview_sidecars(run):
+    """dem, pore and flow artifacts get NAME.xdmf (voxel and flow fields: + NAME.viz.h5)."""
+    import xml.etree.ElementTree as ET
+
+    res = run / "results" / "A"
+    for f in (res / "dem" / "snap_02.h5", res / "pore" / "solid_02.h5",
+              res / "pore" / "fluid_02_x.h5", res / "flow" / "stokes_02_x.h5"):
+        xdmf = f.with_suffix(".xdmf")
+        assert xdmf.is_file(), xdmf
+        ET.fromstring(xdmf.read_text())
+        assert f.with_suffix(".viz.h5").is_file() == (f.parent.name != "dem")
+    assert "ParaView: " in (run / "logs" / "flow" / "A" / "stokes_02_x.log").read_text()
+
+
+def test_job_logs_show_progress(run):
+    dem = (run / "logs" / "dem" / "A" / "level_02.log").read_text()
+    assert re.search(r"A level 02 \(200(\.0)? kPa, L\): FLOWUP_\w+ .*\| step \d+, "
+                     r"top-wall stress \S+ Pa \(target 2e\+05 Pa", dem), dem[-2000:]
+    flow = (run / "logs" / "flow" / "A" / "stokes_02_x.log").read_text()
+    assert re.search(r"it +\d+ +(est|true) rel\. residual", flow), flow[-2000:]
+
+
+def test_switching_sidecars_off_reruns_nothing(run):
+    cfg = yaml.safe_load((run / "config" / "cases.yaml").read_text())
+    cfg["viewable"] = {"dem": False, "pore": False, "flow": False}
+    (run / "config" / "cases.yaml").write_text(yaml.safe_dump(cfg))
+    try:
+        out = snakemake(run, "-n", *TARGETS)
+        assert "Nothing to be done" in out.stdout + out.stderr
+    finally:
+        (run / "config" / "cases.yaml").write_text(yaml.safe_dump(CONFIG))
+
+
 def test_inspect_prints_every_artifact(run):
-    files = sorted((run / "results").rglob("*.h5"))
+    files = sorted(f for f in (run / "results").rglob("*.h5") if not f.name.endswith(".viz.h5"))
     assert len(files) >= 2 * (4 + 3 * 4)
     out = subprocess.run([str(BIN / "flowup"), "inspect", *map(str, files)],
                          capture_output=True, text=True)

@@ -210,6 +210,24 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
     return {n: resolved[n] for n in cases}
 
 
+def viewable(config: dict[str, Any], schema: dict[str, Any] | None = None) -> dict[str, bool]:
+    """Which stages write ParaView sidecars: the top-level ``viewable`` key over its schema
+    defaults (``{"dem": True, "pore": True, "flow": True}`` unless switched off).
+
+    Stage scripts read this from the workflow config rather than from rule params, so that
+    switching sidecars on or off reruns no job.
+    """
+    schema = schema or load_schema()
+    props = schema["properties"]["viewable"]["properties"]
+    out = {k: bool(v["default"]) for k, v in props.items()}
+    given = config.get("viewable") or {}
+    unknown = sorted(set(given) - set(out))
+    if unknown:
+        raise ConfigError(f"key 'viewable': unknown stage(s) {unknown}; allowed: {sorted(out)}")
+    out.update({k: bool(v) for k, v in given.items()})
+    return out
+
+
 def check_case(case: dict[str, Any], parent: dict[str, Any] | None = None) -> None:
     """Cross-field checks the schema cannot express; raise :class:`ConfigError`."""
     name = case["name"]

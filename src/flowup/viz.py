@@ -16,8 +16,9 @@ ParaView (reader "Xdmf3 Reader" or "XDMF Reader").  The artifact itself is never
   cell-centred velocity (mean of the two faces of each cell) and its magnitude.  In
   ParaView x, y, z are then flowup's axes, in metres.
 
-Stage scripts call :func:`write_viewable` (or the specific writers) right after writing
-an artifact; ``python -m flowup.viz FILE.h5 ...`` makes existing artifacts viewable.
+The workflow's stage scripts call :func:`write_stage_viewables` right after writing an
+artifact (top-level config key ``viewable``, on by default for dem, pore and flow);
+``flowup viz FILE.h5 ...`` makes existing artifacts viewable.
 """
 
 from __future__ import annotations
@@ -376,6 +377,32 @@ def write_viewable(h5_path: str | os.PathLike) -> Path:
         raise ArtifactError(f"{h5_path}: no ParaView view for this artifact (no positions/"
                             "radii, pressure/velocity or solid/fluid datasets)")
     return writer(h5_path)
+
+
+def write_stage_viewables(config: Mapping[str, Any], stage: str,
+                          paths: Iterable[str | os.PathLike]) -> list[Path]:
+    """Sidecars for a stage's fresh artifacts if the workflow config asks for them.
+
+    Parameters
+    ----------
+    config : mapping
+        The workflow config (its top-level ``viewable`` key, see
+        :func:`flowup.config.viewable`).
+    stage : str
+        ``"dem"``, ``"pore"`` or ``"flow"``.
+    paths : iterable of path-like
+        Artifacts just written by the stage.
+
+    Returns
+    -------
+    list of Path
+        The XDMF files written (empty when the stage's sidecars are off).
+    """
+    from flowup.config import viewable  # late: flowup.config loads YAML and the schema
+
+    if not viewable(dict(config))[stage]:
+        return []
+    return [write_viewable(p) for p in paths]
 
 
 def xdmf_for_artifact(h5_path: str | os.PathLike) -> str:

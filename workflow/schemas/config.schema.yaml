@@ -200,6 +200,18 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties: {$ref: "#/$defs/case"}
+  viewable:
+    type: object
+    additionalProperties: false
+    description: >-
+      ParaView sidecars written beside each artifact of a stage (NAME.xdmf, plus NAME.viz.h5
+      for voxel and flow fields; docs/artifacts.md). Changing these reruns no job;
+      `flowup viz FILE.h5 ...` makes sidecars for artifacts that exist already.
+    properties:
+      dem: {type: boolean, default: true, description: "DEM snapshots (points with radii; XDMF only, no copy)"}
+      pore: {type: boolean, default: true, description: "rule-I grids and flow domains (uint8 cell data)"}
+      flow: {type: boolean, default: true,
+             description: "Stokes solves (float32 pressure, cell-centred velocity, speed: ~16 bytes per cell before gzip)"}
   biot:
     type: object
     additionalProperties: false

@@ -3,6 +3,7 @@
 import logging
 
 from flowup.dem.stage import run_level
+from flowup.viz import write_stage_viewables
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
@@ -16,6 +17,8 @@ try:
                  "top-wall stress %.6g Pa, reservo %d", sm.wildcards.case, sm.wildcards.level,
                  s.load_kpa, s.attrs["branch"], s.steps, res.wall_time, sm.threads,
                  s.wall_stress[5], res.reservo)
+    for xdmf in write_stage_viewables(sm.config, "dem", [sm.output.snapshot]):
+        logging.info("ParaView: %s", xdmf)
 except Exception:
     logging.exception("dem_level failed")
     raise

@@ -3,6 +3,7 @@
 import logging
 
 from flowup.dem.stage import prepare
+from flowup.viz import write_stage_viewables
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 logging.basicConfig(filename=sm.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
@@ -14,6 +15,8 @@ try:
     logging.info("case %s level 00: %d steps, %.1f s LIGGGHTS (%d ranks), wall stress %s Pa, "
                  "reservo %d", sm.wildcards.case, s.steps, res.wall_time, sm.threads,
                  s.wall_stress.round(1).tolist(), res.reservo)
+    for xdmf in write_stage_viewables(sm.config, "dem", [sm.output.snapshot]):
+        logging.info("ParaView: %s", xdmf)
 except Exception:
     logging.exception("dem_prepare failed")
     raise

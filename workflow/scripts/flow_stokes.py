@@ -10,6 +10,7 @@ from flowup.flow import solve_stokes
 from flowup.flow.io import write_stokes
 from flowup.io import provenance
 from flowup.pore.io import read_fluid
+from flowup.viz import write_stage_viewables
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 logging.basicConfig(
@@ -48,6 +49,8 @@ try:
         extra_attrs=extra,
     )
     log.info("wrote %s", sm.output[0])
+    for xdmf in write_stage_viewables(sm.config, "flow", sm.output):
+        log.info("ParaView: %s", xdmf)
 except Exception:
     log.exception("flow_stokes failed for %s", sm.input[0])
     raise

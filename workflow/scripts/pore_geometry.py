@@ -5,6 +5,7 @@ import logging
 from flowup.io import provenance
 from flowup.pore import POROSITY_STEPS, pore_geometry
 from flowup.pore.io import SNAPSHOT_ATTRS, read_solid, write_fluid
+from flowup.viz import write_stage_viewables
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 logging.basicConfig(
@@ -37,6 +38,8 @@ try:
             ),
         )
         log.info("wrote %s", target)
+    for xdmf in write_stage_viewables(sm.config, "pore", sm.output):
+        log.info("ParaView: %s", xdmf)
 except Exception:
     log.exception("pore_geometry failed for %s", sm.input[0])
     raise

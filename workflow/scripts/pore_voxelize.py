@@ -6,6 +6,7 @@ import time
 from flowup.io import provenance
 from flowup.pore import voxel_grid, voxelize
 from flowup.pore.io import read_snapshot, write_solid
+from flowup.viz import write_stage_viewables
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 logging.basicConfig(
@@ -31,6 +32,8 @@ try:
         provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg),
     )
     log.info("wrote %s", sm.output[0])
+    for xdmf in write_stage_viewables(sm.config, "pore", sm.output):
+        log.info("ParaView: %s", xdmf)
 except Exception:
     log.exception("pore_voxelize failed for %s", sm.input[0])
     raise
