@@ -170,3 +170,14 @@ def test_viewable_defaults_from_schema_and_overrides():
     assert viewable({"viewable": {"flow": False}}) == {"dem": True, "pore": True, "flow": False}
     with pytest.raises(ConfigError, match=r"key 'viewable'.*\['stokes'\].*allowed"):
         viewable({"viewable": {"stokes": False}})
+
+
+def test_richardson_snapshots_must_exist():
+    cfg = yaml.safe_load((ROOT / "config" / "cases.yaml").read_text())
+    cfg["cases"]["B1"]["richardson"] = {"snapshots": ["01", "42"]}
+    with pytest.raises(ConfigError, match=r"case 'B1', key 'richardson.snapshots': '42' is not"):
+        resolve_cases(cfg)
+    cfg["cases"]["B1"]["richardson"] = {"snapshots": ["01"], "ratio": 4}
+    cfg["profiles"]["quick"]["grid_n"] = 300
+    with pytest.raises(ConfigError, match=r"case 'B1', key 'richardson.ratio'"):
+        resolve_cases(cfg)

@@ -22,8 +22,10 @@ pytestmark = [
 ]
 
 
-CONFIG = tiny_config({"A": {}, "A2": {"base": "A", "dem": {"seed": 2}}})
-TARGETS = ["results/A/fit/table.csv", "results/A2/fit/table.csv"]
+CONFIG = tiny_config({"A": {"richardson": {"snapshots": ["02"], "ratio": 1.5}},
+                      "A2": {"base": "A", "dem": {"seed": 2}, "richardson": {"snapshots": []}}})
+TARGETS = ["results/A/fit/table.csv", "results/A2/fit/table.csv",
+           "results/A/richardson/estimate.csv"]
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +54,26 @@ def test_thin_run_produces_every_stage(run):
         assert list(table["branch"]) == ["L", "L", "U"]
         assert (table["K11"] > 0).all() and table["converged"].all()
         assert table["porosity"].between(0.2, 0.6).all()
+
+
+def test_richardson_estimate_from_a_finer_grid(run):
+    """Snapshot 02 of A is solved again on 48^3 (32 * 1.5); the estimate combines both."""
+    fine = run / "results" / "A" / "richardson" / "n48"
+    assert (fine / "upscale" / "K_02.h5").is_file()
+    assert not (fine / "upscale" / "K_01.h5").exists()
+    assert not (run / "results" / "A2" / "richardson").exists()
+    table = pd.read_csv(run / "results" / "A" / "richardson" / "estimate.csv")
+    row = table.iloc[0]
+    assert row["snap"] == 2 and row["load_kpa"] == 200
+    assert row["ratio"] == pytest.approx(1.5, rel=1e-3)
+    coarse = pd.read_csv(run / "results" / "A" / "fit" / "table.csv")
+    # the coarse K of the estimate is the workflow's K of that snapshot (SI there; the
+    # estimate table is in the paper's cm^2/(Pa s), 1e4 x at mu = 1 Pa s)
+    assert row["K11_coarse"] == pytest.approx(
+        1e4 * coarse.loc[coarse["snap"] == 2, "K11"].iloc[0], rel=1e-9)
+    ext = row["K11_fine"] + (row["K11_fine"] - row["K11_coarse"]) / (1.5 ** row["order"] - 1)
+    assert row["K11_extrapolated"] == pytest.approx(ext, rel=1e-6)
+    assert bool(row["converged"])
 
 
 def test_stage_artifacts_get_paraview_sidecars(run):

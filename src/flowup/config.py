@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-SECTIONS = ("dem", "pore", "flow", "upscale", "fit")
+SECTIONS = ("dem", "pore", "flow", "upscale", "fit", "richardson")
 SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
 NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]{0,31}$")
 AXES = ("x", "y", "z")
@@ -143,7 +143,7 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
     -------
     dict
         ``{case: {"name", "kind" ("dem" | "derived"), "parent", "dem", "pore", "flow",
-        "upscale", "fit", "removal"}}``; ``parent`` is the case whose DEM snapshots a
+        "upscale", "fit", "richardson", "removal"}}``; ``parent`` is the case whose DEM snapshots a
         derived case uses (``None`` for DEM cases).
     """
     schema = schema or load_schema()
@@ -207,7 +207,32 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
 
     for case_name in cases:
         resolve(case_name, ())
-    return {n: resolved[n] for n in cases}
+    out = {n: resolved[n] for n in cases}
+    for case in out.values():
+        check_richardson(case, out)
+    return out
+
+
+def richardson_grid_n(case: dict[str, Any]) -> int:
+    """Cells per side of the fine grid of a case's Richardson study."""
+    return int(round(case["pore"]["grid_n"] * case["richardson"]["ratio"]))
+
+
+def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
+    """The Richardson snapshots must be snapshots of the case; the fine grid must fit."""
+    rich = case["richardson"]
+    known = [s.snap for s in snapshots(case, cases)]
+    for snap in rich["snapshots"]:
+        if snap not in known:
+            raise ConfigError(
+                f"case {case['name']!r}, key 'richardson.snapshots': {snap!r} is not a snapshot "
+                f"of this case; it has {known}"
+            )
+    if rich["snapshots"] and richardson_grid_n(case) > 1024:
+        raise ConfigError(
+            f"case {case['name']!r}, key 'richardson.ratio': fine grid "
+            f"{richardson_grid_n(case)}^3 exceeds 1024 cells per side"
+        )
 
 
 def viewable(config: dict[str, Any], schema: dict[str, Any] | None = None) -> dict[str, bool]:

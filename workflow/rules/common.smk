@@ -29,6 +29,7 @@ wildcard_constraints:
     snap=r"\d\d(r\d)?",
     axis="x|y|z",
     removal_set=r"\d",
+    grid=r"\d+",
 
 
 def case_cfg(case, section=None):
@@ -71,6 +72,8 @@ def all_targets():
     for case in CASES:
         targets.append(f"{RESULTS}/{case}/fit/table.csv")
         targets.append(f"{RESULTS}/{case}/fit/ck_fit.json")
+        if CASES[case]["richardson"]["snapshots"]:
+            targets.append(f"{RESULTS}/{case}/richardson/estimate.csv")
     targets += biot_targets()
     targets += report_targets()
     return targets

@@ -2,12 +2,13 @@
 from flowup.flow import estimate_memory_bytes
 
 
-def stokes_mem_mb(w):
+def stokes_mem_mb(w, grid_n=None):
     """Scheduler reservation: the solver's memory model for a padded N^3 domain with a
     generous fluid fraction (0.6; unknowns ~ 4 per fluid cell), capped by mem_limit_mb
     (the solver itself fails early above mem_limit_mb, with its exact estimate)."""
     pore, flow = case_cfg(w.case, "pore"), case_cfg(w.case, "flow")
-    cells = int(pore["grid_n"] ** 3 * (1 + pore["pad"]))
+    n = pore["grid_n"] if grid_n is None else int(grid_n)
+    cells = int(n**3 * (1 + pore["pad"]))
     est = estimate_memory_bytes(n_unknowns=int(4 * 0.6 * cells), n_cells=cells) / 2**20
     return int(min(flow["mem_limit_mb"], 400 + est))
 

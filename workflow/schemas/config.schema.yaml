@@ -128,6 +128,25 @@ $defs:
       eta0_load_kpa: {type: number, exclusiveMinimum: 0, default: 100.0,
                       description: "kPa, loading-branch snapshot whose porosity normalises eta"}
 
+  richardson:
+    type: object
+    additionalProperties: false
+    description: >-
+      discretization error of K: the listed snapshots are voxelized, solved and upscaled
+      once more on a finer grid (grid_n * ratio) and K is reported with its Richardson
+      estimate (docs/upscale.md); [] = off
+    properties:
+      snapshots:
+        type: array
+        uniqueItems: true
+        items: {type: string, pattern: "^[0-9][0-9](r[0-9])?$"}
+        default: []
+        description: "snapshot ids (as in results/<case>/dem/snap_<id>.h5, e.g. '01', '05r2')"
+      ratio: {type: number, minimum: 1.25, maximum: 4, default: 2.0,
+              description: "h_coarse / h_fine; the fine grid has round(grid_n * ratio) cells per side"}
+      order: {type: number, exclusiveMinimum: 0, maximum: 4, default: 1.0,
+              description: "assumed order p of K in the voxel size (voxelized packings: ~1, docs/upscale.md)"}
+
   removal:
     type: object
     additionalProperties: false
@@ -169,6 +188,7 @@ $defs:
       flow: {$ref: "#/$defs/flow"}
       upscale: {$ref: "#/$defs/upscale"}
       fit: {$ref: "#/$defs/fit"}
+      richardson: {$ref: "#/$defs/richardson"}
 
 properties:
   profile:
@@ -195,6 +215,7 @@ properties:
       flow: {$ref: "#/$defs/flow"}
       upscale: {$ref: "#/$defs/upscale"}
       fit: {$ref: "#/$defs/fit"}
+      richardson: {$ref: "#/$defs/richardson"}
   cases:
     type: object
     minProperties: 1

@@ -155,3 +155,119 @@ def write_conductivity(
 def read_conductivity(path: str | os.PathLike):
     """Read ``K_{snap}.h5`` (a :class:`flowup.io.Artifact`; ``art["K"]`` etc.)."""
     return read_artifact(path)
+
+
+# --- Richardson estimate (results/{case}/richardson/estimate.h5 + .csv) ---------------------
+def richardson_entry(coarse, fine, order: float) -> dict[str, Any]:
+    """Richardson estimate of one snapshot from its coarse and fine K artifacts.
+
+    Parameters
+    ----------
+    coarse, fine : flowup.io.Artifact
+        ``K_{snap}.h5`` of the same snapshot at two grids (read with
+        :func:`read_conductivity`).
+    order : float
+        Assumed order of K in the voxel size.
+
+    Returns
+    -------
+    dict
+        ``ratio`` (from the voxel sizes), ``order``, the two porosities and voxel sizes,
+        ``converged`` (both solves), and per quantity ``K`` / ``K_diag`` the
+        :class:`~flowup.upscale.richardson.RichardsonEstimate` (SI units).
+    """
+    from flowup.upscale.richardson import richardson
+
+    snap_c, snap_f = coarse.attrs.get("snap"), fine.attrs.get("snap")
+    if snap_c != snap_f:
+        raise ValueError(f"{coarse.path} (snap {snap_c}) and {fine.path} (snap {snap_f}) "
+                         "are not the same snapshot")
+    h_c, h_f = float(coarse.attrs["voxel_size"]), float(fine.attrs["voxel_size"])
+    if not h_c > h_f:
+        raise ValueError(f"{fine.path}: voxel size {h_f} m is not finer than {h_c} m of "
+                         f"{coarse.path}")
+    ratio = h_c / h_f
+    return {
+        "snap": str(snap_c),
+        "load_kpa": float(coarse.attrs.get("load_kpa", float("nan"))),
+        "branch": str(coarse.attrs.get("branch", "")),
+        "ratio": ratio,
+        "order": float(order),
+        "voxel_size": (h_c, h_f),
+        "porosity": (float(coarse["porosity"]), float(fine["porosity"])),
+        # estimated all the same, but flagged: an unconverged solve voids the estimate
+        "converged": bool(coarse.attrs.get("all_converged", False))
+        and bool(fine.attrs.get("all_converged", False)),
+        "viscosity": float(fine.attrs["viscosity"]),
+        "K": richardson(coarse["K"], fine["K"], ratio, order),
+        "K_diag": richardson(coarse["K_diag"], fine["K_diag"], ratio, order),
+    }
+
+
+def richardson_table(entries: list[Mapping[str, Any]]):
+    """One row per snapshot (pandas DataFrame): porosities, K_ii coarse / fine /
+    extrapolated in the paper's units [cm^2/(Pa s)], relative error of the fine K_ii and
+    its GCI [1]."""
+    import pandas as pd
+
+    rows = []
+    for e in entries:
+        est = e["K_diag"]
+        row: dict[str, Any] = {
+            "snap": e["snap"], "load_kpa": e["load_kpa"], "branch": e["branch"],
+            "ratio": e["ratio"], "order": e["order"],
+            "porosity_coarse": e["porosity"][0], "porosity_fine": e["porosity"][1],
+        }
+        paper = {q: to_paper_units(getattr(est, q), PAPER_BOX_LENGTH, e["viscosity"])
+                 for q in ("coarse", "fine", "extrapolated")}
+        for i in range(3):
+            name = f"K{i + 1}{i + 1}"
+            for q, values in paper.items():
+                row[f"{name}_{q}"] = float(values[i])
+            row[f"{name}_rel_error_fine"] = float(est.relative_error_fine[i])
+            row[f"{name}_gci_fine"] = float(est.gci_fine[i])
+        row["converged"] = e["converged"]
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_richardson(path: str | os.PathLike, csv_path: str | os.PathLike,
+                     entries: list[Mapping[str, Any]],
+                     provenance_attrs: Mapping[str, Any] | None = None) -> Path:
+    """Write the Richardson artifact and its table (:func:`richardson_table`, CSV), each
+    atomically.
+
+    HDF5 layout: per snapshot group ``{snap}/`` the coarse, fine and extrapolated ``K``
+    (3, 3) and ``K_diag`` (3,) [m^2/(Pa s)], ``error_fine`` (same units),
+    ``relative_error_fine`` and ``gci_fine`` [1], ``porosity`` and ``voxel_size`` (coarse,
+    fine); group attributes ``load_kpa``, ``branch``, ``ratio``, ``order``, ``converged``.
+    """
+    csv_path = Path(csv_path)
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = csv_path.with_name(f".{csv_path.name}.{os.getpid()}.tmp")
+    try:
+        richardson_table(list(entries)).to_csv(tmp, index=False, float_format="%.10g")
+        os.replace(tmp, csv_path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    datasets: dict[str, tuple[Any, str]] = {}
+    groups: dict[str, dict[str, Any]] = {}
+    for e in entries:
+        g = e["snap"]
+        for q in ("K", "K_diag"):
+            est = e[q]
+            datasets[f"{g}/{q}_coarse"] = (est.coarse, SI_UNITS)
+            datasets[f"{g}/{q}_fine"] = (est.fine, SI_UNITS)
+            datasets[f"{g}/{q}_extrapolated"] = (est.extrapolated, SI_UNITS)
+            datasets[f"{g}/{q}_error_fine"] = (est.error_fine, SI_UNITS)
+            datasets[f"{g}/{q}_relative_error_fine"] = (est.relative_error_fine, "1")
+            datasets[f"{g}/{q}_gci_fine"] = (est.gci_fine, "1")
+        datasets[f"{g}/porosity"] = (np.asarray(e["porosity"]), "1")
+        datasets[f"{g}/voxel_size"] = (np.asarray(e["voxel_size"]), "m")
+        groups[g] = {"load_kpa": e["load_kpa"], "branch": e["branch"], "ratio": e["ratio"],
+                     "order": e["order"], "converged": e["converged"]}
+    attrs = {"snapshots": [e["snap"] for e in entries],
+             "all_converged": bool(all(e["converged"] for e in entries))}
+    return write_artifact(path, datasets, attrs=attrs, provenance_attrs=provenance_attrs,
+                          group_attrs=groups)
