@@ -171,3 +171,23 @@ def test_biot_metric_aliases_and_scan(tmp_path):
 
 def test_fmt():
     assert fmt(float("nan")) == "—" and fmt(None) == "—" and fmt(0.123456, 3, "f") == "0.123"
+
+
+def test_summary_lists_the_richardson_estimate(tmp_path, paper_dir):
+    from flowup.upscale.io import richardson_table
+    from flowup.upscale.richardson import richardson
+
+    res = S.make_results_tree(tmp_path, cases=("A",), derived=None)
+    Kc, Kf = np.array([1.0e-10, 1.1e-10, 0.9e-10]), np.array([1.2e-10, 1.3e-10, 1.0e-10])
+    entry = {"snap": "01", "load_kpa": 100.0, "branch": "L", "ratio": 2.0, "order": 1.0,
+             "porosity": (0.36, 0.37), "converged": True, "viscosity": 1.0,
+             "K_diag": richardson(Kc, Kf, 2.0, 1.0)}
+    csv = tmp_path / "estimate.csv"
+    richardson_table([entry]).to_csv(csv, index=False)
+    md = B.make_summary({"A": res / "A" / "fit" / "table.csv"},
+                        {"A": res / "A" / "fit" / "ck_fit.json"}, res / "summary.md",
+                        results_dir=res, paper=paper_dir,
+                        richardson_paths={"A": csv})[0].read_text()
+    assert "# Discretization error of K (Richardson, two grids)" in md
+    # K11: coarse 1e-10 -> 1e-6 paper units (x1e7: 10), fine 12, extrapolated 14
+    assert "| A | 01 | 100 | L | 2 | 1 | 0.36 | 0.37 | 10 | 12 | 14 | 14.3 % | 50 % |" in md

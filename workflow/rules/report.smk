@@ -254,6 +254,7 @@ rule report_summary:
         tables=expand(f"{RESULTS}/{{case}}/fit/table.csv", case=list(CASES)),
         fits=expand(f"{RESULTS}/{{case}}/fit/ck_fit.json", case=list(CASES)),
         biot=lambda w: biot_targets(),
+        richardson=lambda w: [f"{RESULTS}/{c}/richardson/estimate.csv" for c in richardson_cases()],
     output:
         md=f"{RESULTS}/summary.md",
         html=report(f"{RESULTS}/summary.html", caption="../report/summary.rst",
@@ -266,6 +267,7 @@ rule report_summary:
         biot_cases=lambda w: ([f"{RESULTS}/biot/cases/{c}.json" for c in CASES]
                               if biot_cases_on() else []),
         results=RESULTS,
+        richardson_cases=lambda w: richardson_cases(),
         paper=paper_reference_dir(),
         config_hash=_config_hash(config),
         profile=config.get("profile", ""),

@@ -23,4 +23,5 @@ make_summary(
         "flowup_version (workflow)": p.version,
     },
     figures=list(p.figures),
+    richardson_paths=dict(zip(p.richardson_cases, snakemake.input.richardson, strict=True)),
 )

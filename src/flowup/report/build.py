@@ -248,6 +248,10 @@ def versions() -> dict[str, str]:
     return out
 
 
+def _read_richardson(path: PathLike) -> pd.DataFrame:
+    return pd.read_csv(path, dtype={"snap": str})
+
+
 def make_summary(
     table_paths: Mapping[str, PathLike],
     fit_paths: Mapping[str, PathLike],
@@ -260,8 +264,11 @@ def make_summary(
     paper: PaperReference | PathLike | None = None,
     provenance: Mapping[str, Any] | None = None,
     figures: Sequence[str] = (),
+    richardson_paths: Mapping[str, PathLike] | None = None,
 ) -> list[Path]:
-    """Write ``summary.md`` (and ``summary.html``); unreadable inputs are listed, not fatal."""
+    """Write ``summary.md`` (and ``summary.html``); unreadable inputs are listed, not fatal.
+
+    ``richardson_paths``: case -> ``results/{case}/richardson/estimate.csv``."""
     ref = _paper(paper)
     missing: list[str] = []
 
@@ -285,7 +292,9 @@ def make_summary(
              if (m := attempt(read_biot_metrics, p)) is not None}
     solves = scan_solves(results_dir, list(table_paths)) if results_dir is not None else None
     prov = {**versions(), **dict(provenance or {})}
-    doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, missing)
+    rich = {c: t for c, p in (richardson_paths or {}).items()
+            if (t := attempt(_read_richardson, p)) is not None}
+    doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, missing, rich)
     out_md = Path(out_md)
     out_md.parent.mkdir(parents=True, exist_ok=True)
     out_md.write_text(doc.to_markdown())

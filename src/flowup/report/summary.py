@@ -325,6 +325,33 @@ def biot_cases_table(metrics: Mapping[str, Mapping[str, float]]) -> Table:
                  "Example 6.1 driven by each case's κ(η) (no paper counterpart).")
 
 
+def richardson_comparison(estimates: Mapping[str, pd.DataFrame]) -> Table:
+    """Coarse, fine and extrapolated K_ii of the Richardson snapshots (paper units, x1e7)."""
+    cols = ["case", "snap", "load [kPa]", "branch", "h_c/h_f", "p", "η coarse", "η fine"]
+    for i in range(1, 4):
+        k = f"K{i}{i}"
+        cols += [f"{k} coarse ×1e7", f"{k} fine ×1e7", f"{k} extrap. ×1e7",
+                 f"{k} err. fine", f"{k} GCI"]
+    cols.append("converged")
+    rows = []
+    for case, t in estimates.items():
+        for _, r in t.iterrows():
+            row = [case, str(r["snap"]).zfill(2), fmt(r["load_kpa"], 4), str(r["branch"]),
+                   fmt(r["ratio"], 4), fmt(r["order"], 3), fmt(r["porosity_coarse"], 4),
+                   fmt(r["porosity_fine"], 4)]
+            for i in range(1, 4):
+                k = f"K{i}{i}"
+                row += [fmt(1e7 * r[f"{k}_{q}"], 4) for q in ("coarse", "fine", "extrapolated")]
+                row += [fmt(100 * r[f"{k}_rel_error_fine"], 3) + " %",
+                        fmt(100 * r[f"{k}_gci_fine"], 2) + " %"]
+            row.append("yes" if _truthy(r["converged"]) else "NO")
+            rows.append(tuple(row))
+    return Table(tuple(cols), tuple(rows),
+                 "Two-grid Richardson estimate, K [Pa⁻¹ s⁻¹ cm²] ×1e7; err. fine = "
+                 "(extrapolated − fine)/extrapolated; GCI = 3 |fine − coarse|/|fine|/(r^p − 1) "
+                 "(Roache). The voxel porosity changes with the grid too (η columns).")
+
+
 def not_converged(
     tables: Mapping[str, pd.DataFrame | None], solves: pd.DataFrame | None
 ) -> list[str]:
@@ -371,6 +398,7 @@ def build_summary(
     provenance: Mapping[str, Any] | None = None,
     figures: Sequence[str] = (),
     missing: Sequence[str] = (),
+    richardson: Mapping[str, pd.DataFrame] | None = None,
 ) -> Document:
     """The whole summary document.
 
@@ -392,6 +420,8 @@ def build_summary(
         Figure paths to list.
     missing : sequence of str
         Inputs that could not be read (listed, never hidden).
+    richardson : mapping, optional
+        Case -> ``richardson/estimate.csv`` table of the cases with a Richardson study.
     """
     doc = Document("flowup results summary")
     doc.add(Para(
@@ -434,6 +464,10 @@ def build_summary(
 
     doc.add(Heading(1, "Carman-Kozeny fits (Table 2)"))
     doc.add(ck_comparison(fits, paper.ck))
+
+    if richardson:
+        doc.add(Heading(1, "Discretization error of K (Richardson, two grids)"))
+        doc.add(richardson_comparison(richardson))
 
     if biot_examples is not None:
         doc.add(Heading(1, "Biot examples (Tables 3 and 4)"))
