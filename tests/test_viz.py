@@ -96,3 +96,48 @@ def test_main_and_errors(tmp_path, capsys):
     assert "no ParaView view" in capsys.readouterr().err
     with pytest.raises(ArtifactError):
         viz.write_flow_viewable(other)
+
+
+def test_vtk_xdmf_reader_opens_every_view_where_it_belongs(tmp_path):
+    """VTK's XDMF reader (ParaView's "XDMF Reader") opens the three kinds of view: cell
+    arrays land on the right cells (flowup [ix, iy, iz] at ParaView x, y, z), the grid
+    sits at the artifact's origin, the particles carry their radii."""
+    vtk = pytest.importorskip("vtk")
+    from vtk.util.numpy_support import vtk_to_numpy
+
+    def read(xdmf):
+        r = vtk.vtkXdmfReader()
+        r.SetFileName(str(xdmf))
+        r.Update()
+        return r.GetOutputDataObject(0)
+
+    p = S.write_stokes(tmp_path / "stokes_01_x.h5", 6, 0)
+    img = read(viz.write_viewable(p))
+    with h5py.File(p, "r") as src:
+        pressure = src["pressure"][()]
+        h = float(src["voxel_size"][()]) if "voxel_size" in src else float(
+            src.attrs["voxel_size"])
+    assert img.GetDimensions() == (7, 7, 7)
+    assert img.GetSpacing() == pytest.approx((h, h, h))
+    got = vtk_to_numpy(img.GetCellData().GetArray("pressure")).reshape(6, 6, 6)  # x fastest
+    np.testing.assert_allclose(got.transpose(2, 1, 0), pressure, rtol=1e-6)
+    assert img.GetCellData().GetArray("velocity").GetNumberOfComponents() == 3
+
+    solid = np.zeros((4, 3, 2), bool)
+    solid[3, 2, 1] = True
+    v = write_artifact(tmp_path / "solid_01.h5",
+                       {"solid": (solid, "bool"), "voxel_size": (0.5, "m"),
+                        "origin": (np.array([1.0, 2.0, 3.0]), "m")})
+    img = read(viz.write_viewable(v))
+    assert img.GetOrigin() == pytest.approx((1.0, 2.0, 3.0))
+    assert img.GetDimensions() == (5, 4, 3)
+    cells = vtk_to_numpy(img.GetCellData().GetArray("solid"))
+    # the one solid cell is the last one: x = 3, y = 2, z = 1 -> flat index 3 + 4 (2 + 3 * 1)
+    assert list(np.flatnonzero(cells)) == [3 + 4 * (2 + 3 * 1)]
+
+    s = S.write_snapshot(tmp_path / "snap_01.h5", n=7)
+    pts = read(viz.write_viewable(s))
+    with h5py.File(s, "r") as src:
+        np.testing.assert_allclose(vtk_to_numpy(pts.GetPoints().GetData()), src["positions"][()])
+        np.testing.assert_allclose(vtk_to_numpy(pts.GetPointData().GetArray("radius")),
+                                   src["radii"][()])

@@ -88,6 +88,11 @@ def test_stage_artifacts_get_paraview_sidecars(run):
         ET.fromstring(xdmf.read_text())
         assert f.with_suffix(".viz.h5").is_file() == (f.parent.name != "dem")
     assert "ParaView: " in (run / "logs" / "flow" / "A" / "stokes_02_x.log").read_text()
+    # the flow view sits where its domain is (trimmed, padded), not at the origin
+    origin = {f: ET.fromstring((res / f).read_text()).find(".//Geometry/DataItem").text.split()
+              for f in ("pore/fluid_02_x.xdmf", "flow/stokes_02_x.xdmf", "pore/solid_02.xdmf")}
+    assert origin["flow/stokes_02_x.xdmf"] == origin["pore/fluid_02_x.xdmf"]
+    assert origin["flow/stokes_02_x.xdmf"] != origin["pore/solid_02.xdmf"]
 
 
 def test_job_logs_show_progress(run):

@@ -38,7 +38,10 @@ try:
             result.method, result.n_unknowns)
     extra = {k: dom.attrs[k] for k in ("load_kpa", "branch", "removal_set", "grid_n")
              if k in dom.attrs}
-    extra.update(pad_cells=dom.pad_cells, trim_cells=dom.trim_cells,
+    # corner of the domain in the DEM frame (m), so the ParaView sidecar overlays the
+    # rule-I grid and the particles
+    extra.update(origin=[float(v) for v in dom.origin], pad_cells=dom.pad_cells,
+                 trim_cells=dom.trim_cells,
                  porosity_trimmed=dom.porosity.get("trimmed", float("nan")),
                  porosity_connected=dom.porosity.get("connected_sample", float("nan")))
     write_stokes(
