@@ -37,7 +37,10 @@ defaults:
     #   initial_porosity: 0.40
 
 cases:
-  A: {}                                      # baseline: frictionless walls
+  A:                                         # baseline: frictionless walls
+    # discretization error of K: snapshot 01 (100 kPa) solved again on a grid twice as
+    # fine, K with its Richardson estimate in results/A/richardson/ (docs/upscale.md)
+    richardson: {snapshots: ["01"], ratio: 2.0}
   B1:
     base: A
     dem: {equilibration_multiplier: 3}       # more cycles to kinetic equilibrium per level

@@ -181,3 +181,12 @@ def test_richardson_snapshots_must_exist():
     cfg["profiles"]["quick"]["grid_n"] = 300
     with pytest.raises(ConfigError, match=r"case 'B1', key 'richardson.ratio'"):
         resolve_cases(cfg)
+
+
+def test_richardson_is_per_case_not_inherited():
+    cfg = yaml.safe_load((ROOT / "config" / "cases.yaml").read_text())
+    cases = resolve_cases(cfg)
+    assert cases["A"]["richardson"]["snapshots"] == ["01"]
+    assert cases["B1"]["richardson"]["snapshots"] == []  # base: A
+    assert cases["D.r"]["richardson"]["snapshots"] == []
+    assert cases["A"]["richardson"]["ratio"] == 2.0 and cases["A"]["richardson"]["order"] == 1.0

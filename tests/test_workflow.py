@@ -155,7 +155,8 @@ def test_default_config_dry_run_lists_all_stages_for_all_cases(tmp_path):
     text = out.stdout + out.stderr
     for rule in ("dem_packing", "dem_prepare", "dem_level", "dem_removal_sets", "dem_remove",
                  "pore_voxelize", "pore_geometry", "flow_stokes", "upscale_K", "fit_table",
-                 "fit_ck", "biot_example", "biot_case", "report_summary"):
+                 "fit_ck", "biot_example", "biot_case", "report_summary",
+                 "richardson_stokes", "richardson_estimate"):
         assert re.search(rf"^{rule}\s+\d+", text, re.M), f"{rule} missing from the DAG"
     for case in ("A", "B1", "B2", "C", "D", "D.r"):
         assert f"results/{case}/fit/table.csv" in text

@@ -182,6 +182,8 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
         parent = resolve(parent_name, (*chain, name)) if parent_name else None
         base_sections = {s: parent[s] for s in SECTIONS} if parent else start
         out: dict[str, Any] = {s: _merge(base_sections[s], entry.get(s)) for s in SECTIONS}
+        # a resolution study is chosen per case: not inherited through base / derived_from
+        out["richardson"] = _merge(start["richardson"], entry.get("richardson"))
         out["name"] = name
         out["description"] = entry.get("description", "")
         if "derived_from" in entry:

@@ -134,7 +134,8 @@ $defs:
     description: >-
       discretization error of K: the listed snapshots are voxelized, solved and upscaled
       once more on a finer grid (grid_n * ratio) and K is reported with its Richardson
-      estimate (docs/upscale.md); [] = off
+      estimate (docs/upscale.md); [] = off. Chosen per case: not inherited through base
+      or derived_from (only from `defaults`)
     properties:
       snapshots:
         type: array
