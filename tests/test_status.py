@@ -120,3 +120,22 @@ def test_dispatch_from_flowup_cli(tree, capsys):
 
     assert main(["status", str(tree / "results"), "--json"]) == 0
     assert "cases" in json.loads(capsys.readouterr().out)
+
+
+def test_richardson_study_pending_done_and_fine_solves(tmp_path):
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "cases.yaml").write_text(
+        CONFIG.replace("  A: {}", '  A: {richardson: {snapshots: ["02"]}}'))
+    res = tmp_path / "results"
+    S.write_snapshot(res / "A" / "dem" / "snap_01.h5", n=10)
+    st = status.collect(res, tmp_path / "config" / "cases.yaml")
+    assert st["cases"]["A"]["richardson"]["expected"] == 1
+    assert st["cases"]["B"]["richardson"]["expected"] == 0
+    text = status.format_status(st)
+    assert text.splitlines()[3].endswith("pending") and text.splitlines()[4].endswith("-")
+    fine = res / "A" / "richardson" / "n96" / "flow"
+    S.write_stokes(fine / "stokes_02_x.h5", 8, 0, converged=False)
+    (res / "A" / "richardson" / "estimate.csv").write_text("snap\n02\n")
+    st = status.collect(res, tmp_path / "config" / "cases.yaml")
+    assert st["cases"]["A"]["richardson"]["done"] == 1
+    assert st["cases"]["A"]["not_converged"] == ["n96/02_x"]

@@ -84,10 +84,12 @@ class CaseStatus:
     table: Count = field(default_factory=lambda: Count(expected=1))
     fit: Count = field(default_factory=lambda: Count(expected=1))
     biot: Count = field(default_factory=lambda: Count(expected=1))
+    # the Richardson estimate (expected 1 when the case lists richardson.snapshots)
+    richardson: Count = field(default_factory=lambda: Count(expected=0))
     failed: list[str] = field(default_factory=list)
 
     COUNTS = ("snapshots", "geometries", "domains", "solves", "conductivities", "table", "fit",
-              "biot")
+              "biot", "richardson")
 
     @property
     def state(self) -> str:
@@ -191,7 +193,8 @@ def _expected(config_path: Path | None) -> dict[str, dict[str, Any]]:
     out = {}
     for name, case in cases.items():
         snaps = [s.snap for s in fcfg.snapshots(case, cases)]
-        out[name] = {"snaps": snaps, "axes": list(case["flow"]["axes"])}
+        out[name] = {"snaps": snaps, "axes": list(case["flow"]["axes"]),
+                     "richardson": bool(case["richardson"]["snapshots"])}
     return out
 
 
@@ -241,6 +244,13 @@ def case_status(
     st.table.done = int((root / "fit" / "table.csv").is_file())
     st.fit.done = int((root / "fit" / "ck_fit.json").is_file())
     st.biot.done = int((results / "biot" / "cases" / f"{case}.json").is_file())
+    if expected and expected.get("richardson"):
+        st.richardson.expected = 1
+    st.richardson.done = int((root / "richardson" / "estimate.csv").is_file())
+    for fine in sorted((root / "richardson").glob("n*/flow")):
+        for name, path in _files(fine, STOKES_RE).items():
+            if not _converged(path):
+                st.not_converged.append(f"{fine.parent.name}/{name[len('stokes_'): -3]}")
     markers = failed_markers(root) + [
         p for p in failed_markers(results / "biot" / "cases") if p.name.startswith(f"{case}.")
     ]
@@ -315,10 +325,16 @@ def _row(values: Iterable[str], widths: list[int]) -> str:
     return "  ".join(str(v).ljust(w) for v, w in zip(values, widths, strict=True)).rstrip()
 
 
+def _richardson_text(c: dict[str, int]) -> str:
+    if c["done"]:
+        return "done"
+    return "pending" if c["expected"] > 0 else "-"
+
+
 def format_status(status: dict[str, Any]) -> str:
     """Plain-text table of :func:`collect`'s result."""
     head = ["case", "state", "snapshots", "geometries", "domains", "solves", "not conv.", "K",
-            "table", "fit", "biot"]
+            "table", "fit", "biot", "richardson"]
     rows = []
     for case, st in status["cases"].items():
         def t(key: str, st: dict[str, Any] = st) -> str:
@@ -330,7 +346,7 @@ def format_status(status: dict[str, Any]) -> str:
                      f"{st['solves']['done']}/"
                      f"{'?' if st['solves']['expected'] < 0 else st['solves']['expected']}",
                      str(len(st["not_converged"])), t("conductivities"), t("table"), t("fit"),
-                     t("biot")])
+                     t("biot"), _richardson_text(st["richardson"])])
     widths = [max(len(str(r[i])) for r in [head, *rows]) for i in range(len(head))]
     lines = [f"results: {status['results_dir']}"
              + (f"   (expected counts from {status['config']})" if status["config"] else
