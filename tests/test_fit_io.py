@@ -47,6 +47,11 @@ def test_build_table_columns_and_flags():
     diag = build_table([{"load_kpa": 1, "branch": "L", "porosity": 0.3, "K": [1, 2, 3],
                          "converged": True, "removal_set": 2}])
     assert np.isnan(diag["K12"].iloc[0]) and diag["removal_set"].iloc[0] == 2
+    whole = build_table([{"load_kpa": 1, "branch": "L", "porosity": 0.3, "K": [1, 2, 3],
+                          "converged": True, "porosity_rule_I": 0.33}])
+    cols = list(whole.columns)
+    assert cols[cols.index("porosity") + 1] == "porosity_rule_I"
+    assert whole["porosity_rule_I"].iloc[0] == 0.33
 
 
 def test_build_table_errors():

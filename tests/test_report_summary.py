@@ -191,3 +191,14 @@ def test_summary_lists_the_richardson_estimate(tmp_path, paper_dir):
     assert "# Discretization error of K (Richardson, two grids)" in md
     # K11: coarse 1e-10 -> 1e-6 paper units (x1e7: 10), fine 12, extrapolated 14
     assert "| A | 01 | 100 | L | 2 | 1 | 0.36 | 0.37 | 10 | 12 | 14 | 14.3 % | 50 % |" in md
+
+
+def test_case_comparison_shows_the_whole_grid_porosity(paper_dir):
+    from flowup.report.paper import load_reference
+
+    t = normalize_table(S.table_frame("A").assign(porosity_rule_I=lambda d: d["porosity"] + 0.02))
+    paper = load_reference(paper_dir)
+    table = case_comparison(t, paper.case_table("A"))
+    assert "η whole grid [-]" in table.columns and "η whole ratio" in table.columns
+    doc = build_summary({"A": t}, {"A": None}, paper).to_markdown()
+    assert "(whole grid before trimming: " in doc

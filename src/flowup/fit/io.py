@@ -45,6 +45,11 @@ TABLE_COLUMNS = (
     "converged_y",
     "converged_z",
 )
+#: Optional columns, written when the records carry them: ``porosity_rule_I`` is the
+#: rule-I porosity of the whole grid before trimming (the paper's tabulated eta matches it
+#: at the paper's box size, docs/upscale.md); ``porosity`` (the fits' variable) is that of
+#: the trimmed sample.
+OPTIONAL_COLUMNS = ("porosity_rule_I",)
 _UNITS = {
     "case": "1",
     "snap": "1",
@@ -52,6 +57,7 @@ _UNITS = {
     "branch": "1",
     "removal_set": "1",
     "porosity": "1",
+    "porosity_rule_I": "1",
     **{c: SI_UNITS for c in TENSOR_COLUMNS},
     "converged": "1",
     "converged_x": "1",
@@ -114,12 +120,19 @@ def build_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
             "removal_set": int(rec.get("removal_set", 0) or 0),
             "porosity": float(rec["porosity"]),
         }
+        for name in OPTIONAL_COLUMNS:
+            if name in rec:
+                row[name] = float(rec[name])
         for name, (i, j) in _TENSOR_INDEX.items():
             row[name] = float(K[i, j])
         row["converged"] = bool(conv.all())
         row["converged_x"], row["converged_y"], row["converged_z"] = (bool(c) for c in conv)
         rows.append(row)
-    return pd.DataFrame(rows, columns=list(TABLE_COLUMNS))
+    optional = [c for c in OPTIONAL_COLUMNS if any(c in r for r in rows)]
+    cols = list(TABLE_COLUMNS)
+    for c in optional:
+        cols.insert(cols.index("porosity") + 1, c)
+    return pd.DataFrame(rows, columns=cols)
 
 
 def write_table(
@@ -345,7 +358,8 @@ def record_from_conductivity(path: str | os.PathLike, case: str = "") -> dict[st
     Axes that were not solved carry NaN conductivity and count as converged (nothing
     failed there); a solved axis that did not converge marks the row ``converged=False``.
     """
-    art = read_artifact(path, names=["K", "K_diag", "porosity", "converged", "solved"])
+    art = read_artifact(path, names=["K", "K_diag", "porosity", "porosity_rule_I", "converged",
+                                     "solved"])
     solved = np.asarray(art["solved"], dtype=bool)
     K = np.asarray(art["K"], dtype=float).copy()
     diag = np.asarray(art["K_diag"], dtype=float)
@@ -358,6 +372,8 @@ def record_from_conductivity(path: str | os.PathLike, case: str = "") -> dict[st
         "branch": str(art.attrs["branch"]),
         "removal_set": int(art.attrs.get("removal_set", 0) or 0),
         "porosity": float(art["porosity"]),
+        **({"porosity_rule_I": float(art.data["porosity_rule_I"])}
+           if "porosity_rule_I" in art.data else {}),
         "K": K,
         "converged": conv,
     }

@@ -140,6 +140,9 @@ def normalize_table(
     else:
         out["removal_set"] = 0
     out["converged"] = _bool_series(out["converged"]) if "converged" in out.columns else True
+    if "porosity_rule_I" in out.columns:
+        out["porosity_rule_I"] = pd.to_numeric(out["porosity_rule_I"],
+                                               errors="coerce").astype(float)
     if "porosity" in out.columns:
         out["porosity"] = pd.to_numeric(out["porosity"], errors="coerce").astype(float)
     else:

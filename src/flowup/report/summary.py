@@ -164,7 +164,10 @@ def case_comparison(table: pd.DataFrame | None, paper_rows: pd.DataFrame) -> Tab
         merged = ours.merge(pap, on=keys, how="outer")
     merged = _path_order(merged) if not merged.empty else merged
     cols = ["load [kPa]", "branch"] + (["removal set"] if derived else [])
+    whole = "porosity_rule_I" in merged.columns and merged["porosity_rule_I"].notna().any()
     cols += ["converged", "η flowup [-]", "η paper [-]", "η ratio"]
+    if whole:
+        cols += ["η whole grid [-]", "η whole ratio"]
     for k in K_DIAG:
         cols += [f"{k} flowup [1e-7 {KU}]", f"{k} paper [1e-7 {KU}]", f"{k} ratio"]
     rows = []
@@ -177,6 +180,9 @@ def case_comparison(table: pd.DataFrame | None, paper_rows: pd.DataFrame) -> Tab
             row.append(str(int(r["removal_set"])))
         row += [conv_s, fmt(r.get("porosity"), 6, "f"), fmt(r.get("porosity_ref"), 6, "f"),
                 fmt(ratio(r.get("porosity"), r.get("porosity_ref")), 4, "f")]
+        if whole:
+            row += [fmt(r.get("porosity_rule_I"), 6, "f"),
+                    fmt(ratio(r.get("porosity_rule_I"), r.get("porosity_ref")), 4, "f")]
         for k in K_DIAG:
             mine = r.get(f"{k}{PAPER_SUFFIX}")
             ref = r.get(f"{k}_ref")
@@ -199,11 +205,18 @@ def _ratio_summary(table: pd.DataFrame | None, paper_rows: pd.DataFrame) -> str:
     kr, pr = kr[np.isfinite(kr)], pr[np.isfinite(pr)]
     if not kr.size:
         return f"{len(m)} snapshots match the paper; no conductivities to compare yet."
+    whole = ""
+    if "porosity_rule_I" in m.columns:
+        wr = (m["porosity_rule_I"] / m["porosity_ref"]).to_numpy()
+        wr = wr[np.isfinite(wr)]
+        if wr.size:
+            whole = (f" (whole grid before trimming: {fmt(np.median(wr), 4, 'f')}, range "
+                     f"{fmt(wr.min(), 4, 'f')}-{fmt(wr.max(), 4, 'f')})")
     return (
         f"{len(m)} snapshots match the paper; porosity ratio flowup/paper "
         f"{fmt(np.median(pr), 4, 'f')} (median, range {fmt(pr.min(), 4, 'f')}-"
-        f"{fmt(pr.max(), 4, 'f')}); K ratio {fmt(np.median(kr), 3, 'f')} (median, range "
-        f"{fmt(kr.min(), 3, 'f')}-{fmt(kr.max(), 3, 'f')})."
+        f"{fmt(pr.max(), 4, 'f')}){whole}; K ratio {fmt(np.median(kr), 3, 'f')} (median, "
+        f"range {fmt(kr.min(), 3, 'f')}-{fmt(kr.max(), 3, 'f')})."
     )
 
 
@@ -440,6 +453,14 @@ def build_summary(
             "`box` - the geometry rescaled so that the case's box edge is 1 cm "
             "(flowup.fit.units.to_paper_units)."
         )
+    ))
+    doc.add(Para(
+        "Porosity columns: η flowup is the rule-I porosity of the trimmed sample (2 % per "
+        "face removed; the variable of the fits); η whole grid is the rule-I porosity before "
+        "trimming. At the paper's size the paper's η matches the whole-grid value (case A, "
+        "100 kPa, 11 520 spheres, 200³: 0.3856 against 0.3852, trimmed 0.3594), so its "
+        "tables appear to report the untrimmed porosity; in the small quick box the wall "
+        "layer weighs more and the whole-grid value also counts part of the grid's edge cells."
     ))
     if not paper.available:
         doc.add(Para("Paper reference: " + "; ".join(paper.notes or ("not available",))
