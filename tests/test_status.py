@@ -139,3 +139,17 @@ def test_richardson_study_pending_done_and_fine_solves(tmp_path):
     st = status.collect(res, tmp_path / "config" / "cases.yaml")
     assert st["cases"]["A"]["richardson"]["done"] == 1
     assert st["cases"]["A"]["not_converged"] == ["n96/02_x"]
+
+
+def test_failed_fine_job_is_not_hidden_by_the_main_chain_output(tmp_path):
+    res, logs = tmp_path / "results", tmp_path / "logs"
+    S.write_stokes(res / "A" / "flow" / "stokes_01_x.h5", 8, 0)  # main chain: fine
+    bad = logs / "richardson" / "A" / "n96" / "stokes_01_x.log"
+    bad.parent.mkdir(parents=True)
+    bad.write_text("Traceback (most recent call last):\nMemoryError\n")
+    past = time.time() - 100
+    os.utime(res / "A" / "flow" / "stokes_01_x.h5", (past, past))
+    os.utime(bad, (past - 50, past - 50))  # older than the main output, newer than nothing
+    assert status.failed_logs(logs, "A", res / "A") == [str(bad)]
+    S.write_stokes(res / "A" / "richardson" / "n96" / "flow" / "stokes_01_x.h5", 8, 0)
+    assert status.failed_logs(logs, "A", res / "A") == []

@@ -160,11 +160,16 @@ def failed_logs(log_dir: Path, case: str, results_case_dir: Path) -> list[str]:
     out: list[str] = []
     if not log_dir.is_dir():
         return out
+    # outputs keyed by stem; the Richardson chain (results/<case>/richardson/n<grid>/...,
+    # logs/richardson/<case>/n<grid>/...) reuses the main chain's stems, so it is keyed
+    # "n<grid>/<stem>"
     outputs: dict[str, float] = {}
     if results_case_dir.is_dir():
         for f in results_case_dir.rglob("*"):
             if f.is_file() and not f.name.endswith(".failed"):
-                stem = f.name.split(".", 1)[0]
+                rel = f.relative_to(results_case_dir).parts
+                prefix = f"{rel[1]}/" if rel[0] == "richardson" and len(rel) > 2 else ""
+                stem = prefix + f.name.split(".", 1)[0]
                 outputs[stem] = max(outputs.get(stem, 0.0), f.stat().st_mtime)
     for stage_dir in sorted(p for p in log_dir.iterdir() if p.is_dir()):
         case_logs = stage_dir / case
@@ -177,7 +182,9 @@ def failed_logs(log_dir: Path, case: str, results_case_dir: Path) -> list[str]:
                 continue
             if not ERROR_PATTERN.search(text):
                 continue
-            stem = log.name.split(".", 1)[0]
+            rel = log.relative_to(case_logs).parts
+            prefix = f"{rel[0]}/" if stage_dir.name == "richardson" and len(rel) > 1 else ""
+            stem = prefix + log.name.split(".", 1)[0]
             if outputs.get(stem, 0.0) < log.stat().st_mtime:
                 out.append(str(log))
     return out

@@ -248,6 +248,17 @@ def versions() -> dict[str, str]:
     return out
 
 
+def _write_atomic(path: Path, text: str) -> None:
+    """Write under a temporary name and rename: a failure leaves no partial file."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
 def _read_richardson(path: PathLike) -> pd.DataFrame:
     return pd.read_csv(path, dtype={"snap": str})
 
@@ -297,9 +308,9 @@ def make_summary(
     doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, missing, rich)
     out_md = Path(out_md)
     out_md.parent.mkdir(parents=True, exist_ok=True)
-    out_md.write_text(doc.to_markdown())
+    _write_atomic(out_md, doc.to_markdown())
     written = [out_md]
     if out_html is not None:
-        Path(out_html).write_text(doc.to_html())
+        _write_atomic(Path(out_html), doc.to_html())
         written.append(Path(out_html))
     return _logged(written, "summary")
