@@ -74,6 +74,42 @@ def _true_res(matvec: Operator, b: np.ndarray, x: np.ndarray, bnorm: float):
     return r, float(np.linalg.norm(r)) / bnorm
 
 
+class _Trace:
+    """Bookkeeping the solvers share: start vector and residual, the estimate and
+    true-residual histories, the progress monitor and the clock."""
+
+    def __init__(self, matvec: Operator, b: np.ndarray, x0: np.ndarray | None, name: str,
+                 log, log_every: int):
+        self.t0 = time.perf_counter()
+        self.mon = _Monitor(log, log_every, name, self.t0)
+        self.matvec, self.b = matvec, b
+        self.bnorm = float(np.linalg.norm(b)) or 1.0
+        self.x = np.zeros(b.size) if x0 is None else np.array(x0, dtype=np.float64)
+        self.r, self.res = (_true_res(matvec, b, self.x, self.bnorm) if x0 is not None
+                            else (b.copy(), 1.0))
+        self.hist: list[float] = [self.res]
+        self.true_hist: list[tuple[int, float]] = [(0, self.res)]
+
+    def estimate(self, it: int, est: float) -> None:
+        """Record the recurrence's residual estimate of iteration ``it``."""
+        self.hist.append(est)
+        self.mon(it, est)
+
+    def check(self, x: np.ndarray, it: int) -> tuple[np.ndarray, float]:
+        """True residual of ``x`` (float64), recorded in place of the last estimate."""
+        r, res = _true_res(self.matvec, self.b, x, self.bnorm)
+        self.true_hist.append((it, res))
+        self.hist[-1] = res
+        self.mon(it, res, "true")
+        return r, res
+
+    def result(self, x: np.ndarray, it: int, res: float, tol: float,
+               breakdown: str) -> KrylovResult:
+        return KrylovResult(x=x, iterations=it, residual=res, converged=res <= tol,
+                            history=self.hist, true_history=self.true_hist,
+                            seconds=time.perf_counter() - self.t0, breakdown=breakdown)
+
+
 def gmres(
     matvec: Operator,
     b: np.ndarray,
@@ -93,13 +129,8 @@ def gmres(
     (``restart + 1`` vectors of ``basis_dtype``). A float32 basis halves the memory; the
     restarts then act as iterative refinement driven by float64 true residuals.
     """
-    t0 = time.perf_counter()
-    mon = _Monitor(log, log_every, "gmres", t0)
-    n = b.size
-    bnorm = float(np.linalg.norm(b)) or 1.0
-    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
-    r, res = _true_res(matvec, b, x, bnorm) if x0 is not None else (b.copy(), 1.0)
-    hist, true_hist = [res], [(0, res)]
+    tr = _Trace(matvec, b, x0, "gmres", log, log_every)
+    n, bnorm, x, r, res = b.size, tr.bnorm, tr.x, tr.r, tr.res
     it = 0
     m = max(1, int(restart))
     V = np.empty((m + 1, n), dtype=basis_dtype)
@@ -141,8 +172,7 @@ def gmres(
             g[j + 1] = -sn[j] * g[j]
             g[j] = cs[j] * g[j]
             est = abs(g[j + 1]) / bnorm
-            hist.append(est)
-            mon(it, est)
+            tr.estimate(it, est)
             j_done = j + 1
             if est <= 0.5 * tol or it >= maxiter:
                 break
@@ -153,15 +183,10 @@ def gmres(
             break
         y = np.linalg.solve(np.triu(H[:j_done, :j_done]), g[:j_done])
         x += prec((y.astype(basis_dtype) @ V[:j_done]).astype(np.float64))
-        r, res = _true_res(matvec, b, x, bnorm)
-        true_hist.append((it, res))
-        hist[-1] = res
-        mon(it, res, "true")
+        r, res = tr.check(x, it)
         if breakdown or not np.isfinite(res):
             break
-    return KrylovResult(x=x, iterations=it, residual=res, converged=res <= tol, history=hist,
-                        true_history=true_hist, seconds=time.perf_counter() - t0,
-                        breakdown=breakdown)
+    return tr.result(x, it, res, tol, breakdown)
 
 
 def minres(
@@ -182,13 +207,8 @@ def minres(
     true residual is checked every ``check_every`` iterations and when the estimate says
     converged; a failed check restarts the recurrence from the current iterate.
     """
-    t0 = time.perf_counter()
-    mon = _Monitor(log, log_every, "minres", t0)
-    n = b.size
-    bnorm = float(np.linalg.norm(b)) or 1.0
-    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
-    r, res = _true_res(matvec, b, x, bnorm) if x0 is not None else (b.copy(), 1.0)
-    hist, true_hist = [res], [(0, res)]
+    tr = _Trace(matvec, b, x0, "minres", log, log_every)
+    n, bnorm, x, r, res = b.size, tr.bnorm, tr.x, tr.r, tr.res
     it = 0
     breakdown = ""
     while res > tol and it < maxiter:
@@ -242,20 +262,14 @@ def minres(
             w = (v - oldeps * w1 - delta * w2) / gamma
             x += phi * w
             est = phibar * scale / bnorm
-            hist.append(est)
-            mon(it, est)
+            tr.estimate(it, est)
             if est <= 0.5 * tol or k % check_every == 0 or beta == 0.0:
                 need_check = True
                 break
-        r, res = _true_res(matvec, b, x, bnorm)
-        true_hist.append((it, res))
-        hist[-1] = res
-        mon(it, res, "true")
+        r, res = tr.check(x, it)
         if breakdown or not need_check:
             break
-    return KrylovResult(x=x, iterations=it, residual=res, converged=res <= tol, history=hist,
-                        true_history=true_hist, seconds=time.perf_counter() - t0,
-                        breakdown=breakdown)
+    return tr.result(x, it, res, tol, breakdown)
 
 
 def bicgstab(
@@ -273,13 +287,8 @@ def bicgstab(
     with a true-residual check whenever the recursive residual says converged. Stops
     early ("stagnation") when the best residual estimate has not halved in ``stall``
     iterations, so a fallback can take over."""
-    t0 = time.perf_counter()
-    mon = _Monitor(log, log_every, "bicgstab", t0)
-    n = b.size
-    bnorm = float(np.linalg.norm(b)) or 1.0
-    x = np.zeros(n) if x0 is None else np.array(x0, dtype=np.float64)
-    r, res = _true_res(matvec, b, x, bnorm) if x0 is not None else (b.copy(), 1.0)
-    hist, true_hist = [res], [(0, res)]
+    tr = _Trace(matvec, b, x0, "bicgstab", log, log_every)
+    n, bnorm, x, r, res = b.size, tr.bnorm, tr.x, tr.r, tr.res
     it = 0
     breakdown = ""
     best_est, best_it = res, 0
@@ -319,8 +328,7 @@ def bicgstab(
             r = _axpy(t, r, -omega)
             del t
             est = float(np.linalg.norm(r)) / bnorm
-            hist.append(est)
-            mon(it, est)
+            tr.estimate(it, est)
             if est < 0.5 * best_est:
                 best_est, best_it = est, it
             if est <= 0.5 * tol or omega == 0.0 or not np.isfinite(est):
@@ -328,12 +336,7 @@ def bicgstab(
             if it - best_it >= stall:
                 breakdown = f"stagnation (no halving of the residual in {stall} iterations)"
                 break
-        r, res = _true_res(matvec, b, x, bnorm)
-        true_hist.append((it, res))
-        hist[-1] = res
-        mon(it, res, "true")
+        r, res = tr.check(x, it)
         if breakdown or not np.isfinite(res):
             break
-    return KrylovResult(x=x, iterations=it, residual=res, converged=res <= tol, history=hist,
-                        true_history=true_hist, seconds=time.perf_counter() - t0,
-                        breakdown=breakdown)
+    return tr.result(x, it, res, tol, breakdown)
