@@ -67,6 +67,9 @@ class PowerLawFit:
         True when the prefactor was fixed to a measured reference value.
     confidence : float
         Confidence level of the intervals.
+    log_porosity_mean : float
+        Mean of ``ln(eta / eta_scale)`` over the data (the band of the mean is narrowest
+        there); 0-centred for an anchored fit.
     """
 
     prefactor: float
@@ -82,6 +85,7 @@ class PowerLawFit:
     dof: int
     anchored: bool = False
     confidence: float = 0.95
+    log_porosity_mean: float = float("nan")
 
     @property
     def prefactor_se(self) -> float:
@@ -92,6 +96,30 @@ class PowerLawFit:
         """Evaluate the fitted law at ``porosity`` [1]; returns ``K`` in the fit's units."""
         eta = np.asarray(porosity, dtype=float)
         return self.prefactor * (eta / self.eta_scale) ** self.exponent
+
+    def mean_band(self, porosity: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The law and the two-sided confidence band of its mean (level ``confidence``).
+
+        Parameters
+        ----------
+        porosity : array_like
+            Porosities [1] where the band is evaluated.
+
+        Returns
+        -------
+        (fit, lower, upper) : arrays of ``porosity``'s shape, units of ``K`` (NaN without
+        residual degrees of freedom). An anchored fit's band has zero width at
+        ``eta_scale``.
+        """
+        g = np.log(np.asarray(porosity, dtype=float) / self.eta_scale)
+        centre = np.log(self.prefactor) + self.exponent * g
+        if self.anchored:
+            se = np.abs(g) * self.exponent_se
+        else:
+            se = np.sqrt(self.rmse_log**2 / self.n
+                         + (g - self.log_porosity_mean) ** 2 * self.exponent_se**2)
+        tq = _t_quantile(self.confidence, self.dof)
+        return np.exp(centre), np.exp(centre - tq * se), np.exp(centre + tq * se)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-python dictionary (JSON-serialisable)."""
@@ -349,6 +377,7 @@ def fit_power_law(
         dof=int(dof),
         anchored=anchor is not None,
         confidence=float(confidence),
+        log_porosity_mean=0.0 if anchor is not None else float(x.mean()),
     )
 
 

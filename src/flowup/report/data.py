@@ -386,12 +386,14 @@ def read_ck_fit(
 def loglog_band(
     eta: Any, K: Any, grid: Any, confidence: float = 0.95, anchor: tuple[float, float] | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Least-squares fit of ``ln K`` on ``ln eta`` and the confidence band of its mean.
+    """Least-squares fit of ``ln K`` on ``ln eta`` and the confidence band of its mean
+    (:func:`flowup.fit.carman_kozeny.fit_power_law` and its ``mean_band``).
 
     Parameters
     ----------
     eta, K : array_like
-        Data: porosity [1] and positive conductivity (any fixed unit).
+        Data: porosity [1] and positive conductivity (any fixed unit); non-finite or
+        non-positive pairs are dropped.
     grid : array_like
         Porosities [1] where the band is evaluated.
     confidence : float
@@ -401,43 +403,24 @@ def loglog_band(
 
     Returns
     -------
-    (fit, lower, upper) : arrays of ``grid``'s shape, units of ``K``.
+    (fit, lower, upper) : arrays of ``grid``'s shape, units of ``K``; NaN when the data
+    leave no residual degree of freedom.
     """
-    from scipy import stats
+    from flowup.fit.carman_kozeny import fit_power_law
 
-    x = np.log(np.asarray(eta, dtype=float))
-    y = np.log(np.asarray(K, dtype=float))
-    g = np.log(np.asarray(grid, dtype=float))
-    ok = np.isfinite(x) & np.isfinite(y)
-    x, y = x[ok], y[ok]
-    if anchor is None:
-        n = x.size
-        if n < 3 or np.ptp(x) == 0:
-            nan = np.full_like(g, np.nan)
-            return nan, nan, nan
-        xm = x.mean()
-        sxx = float(np.sum((x - xm) ** 2))
-        a = float(np.sum((x - xm) * (y - y.mean())) / sxx)
-        b = float(y.mean() - a * xm)
-        dof = n - 2
-        s2 = float(np.sum((y - b - a * x) ** 2)) / dof
-        se = np.sqrt(s2 * (1.0 / n + (g - xm) ** 2 / sxx))
-        centre = b + a * g
-    else:
-        x0, y0 = math.log(anchor[0]), math.log(anchor[1])
-        xx, yy = x - x0, y - y0
-        informative = np.abs(xx) > 1e-14
-        sxx = float(xx @ xx)
-        dof = int(informative.sum()) - 1
-        if dof < 1 or sxx == 0:
-            nan = np.full_like(g, np.nan)
-            return nan, nan, nan
-        a = float(xx @ yy) / sxx
-        s2 = float(np.sum((yy - a * xx) ** 2)) / dof
-        se = np.abs(g - x0) * np.sqrt(s2 / sxx)
-        centre = y0 + a * (g - x0)
-    tq = float(stats.t.ppf(0.5 + confidence / 2.0, dof))
-    return np.exp(centre), np.exp(centre - tq * se), np.exp(centre + tq * se)
+    e = np.asarray(eta, dtype=float).ravel()
+    k = np.asarray(K, dtype=float).ravel()
+    ok = np.isfinite(e) & np.isfinite(k) & (e > 0) & (k > 0)
+    nan = np.full(np.shape(grid), np.nan)
+    try:
+        fit = fit_power_law(e[ok], k[ok], eta_scale=1.0 if anchor is None else anchor[0],
+                            anchor=None if anchor is None else anchor[1],
+                            confidence=confidence)
+    except ValueError:
+        return nan, nan.copy(), nan.copy()
+    if fit.dof < 1:
+        return nan, nan.copy(), nan.copy()
+    return fit.mean_band(grid)
 
 
 # --- Biot studies (results/biot/{examples,cases}/{study}.json/.h5) ------------------------
