@@ -2,9 +2,19 @@
 # side and keep only fluid face-connected to the inlet (flowup.pore, docs/pore.md).
 
 
-def pore_cells(w):
+def pore_cells(w, grid_n=None):
     """Cells of the rule-I grid (N^3 bounds it: the longest box edge gets N cells)."""
-    return case_cfg(w.case, "pore")["grid_n"] ** 3
+    return int(case_cfg(w.case, "pore")["grid_n"] if grid_n is None else grid_n) ** 3
+
+
+def voxelize_mem_mb(w, grid_n=None):
+    # bool grid + int32 stamping temporaries, plus the interpreter
+    return 400 + 6 * pore_cells(w, grid_n) // 10**6
+
+
+def geometry_mem_mb(w, grid_n=None):
+    # bool copies + int32 labels (ndimage.label) per cell, plus the interpreter
+    return 400 + 16 * pore_cells(w, grid_n) // 10**6
 
 
 rule pore_voxelize:
@@ -17,8 +27,7 @@ rule pore_voxelize:
         version=VERSION,
         stage="pore",
     resources:
-        # bool grid + int32 stamping temporaries, plus the interpreter
-        mem_mb=lambda w: 400 + 6 * pore_cells(w) // 10**6,
+        mem_mb=voxelize_mem_mb,
     log:
         f"{LOGS}/pore/{{case}}/solid_{{snap}}.log",
     script:
@@ -38,8 +47,7 @@ rule pore_geometry:
         version=VERSION,
         stage="pore",
     resources:
-        # bool copies + int32 labels (ndimage.label) per cell, plus the interpreter
-        mem_mb=lambda w: 400 + 16 * pore_cells(w) // 10**6,
+        mem_mb=geometry_mem_mb,
     log:
         f"{LOGS}/pore/{{case}}/fluid_{{snap}}.log",
     script:

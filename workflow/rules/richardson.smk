@@ -32,7 +32,7 @@ rule richardson_voxelize:
         version=VERSION,
         stage="pore",
     resources:
-        mem_mb=lambda w: 400 + 6 * int(w.grid) ** 3 // 10**6,
+        mem_mb=lambda w: voxelize_mem_mb(w, w.grid),
     log:
         f"{LOGS}/richardson/{{case}}/n{{grid}}/solid_{{snap}}.log",
     script:
@@ -49,7 +49,7 @@ rule richardson_geometry:
         version=VERSION,
         stage="pore",
     resources:
-        mem_mb=lambda w: 400 + 16 * int(w.grid) ** 3 // 10**6,
+        mem_mb=lambda w: geometry_mem_mb(w, w.grid),
     log:
         f"{LOGS}/richardson/{{case}}/n{{grid}}/fluid_{{snap}}.log",
     script:
@@ -86,7 +86,7 @@ rule richardson_upscale:
         version=VERSION,
         stage="upscale",
     resources:
-        mem_mb=lambda w: 400 + 90 * int(int(w.grid) ** 3 * 1.05) // 10**6,
+        mem_mb=lambda w: upscale_mem_mb(w, w.grid),
     log:
         f"{LOGS}/richardson/{{case}}/n{{grid}}/K_{{snap}}.log",
     script:

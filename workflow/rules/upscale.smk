@@ -2,10 +2,16 @@
 # (flowup.upscale, docs/upscale.md).
 
 
-def upscale_cells(w):
+def upscale_cells(w, grid_n=None):
     """Cells of one padded flow domain (bounded by N^3 (1 + pad))."""
     pore = case_cfg(w.case, "pore")
-    return int(pore["grid_n"] ** 3 * (1 + pore["pad"]))
+    n = pore["grid_n"] if grid_n is None else int(grid_n)
+    return int(n**3 * (1 + pore["pad"]))
+
+
+def upscale_mem_mb(w, grid_n=None):
+    # one solve in memory at a time: pressure, 3 face arrays, cell velocities, masks
+    return 400 + 90 * upscale_cells(w, grid_n) // 10**6
 
 
 rule upscale_K:
@@ -21,8 +27,7 @@ rule upscale_K:
         version=VERSION,
         stage="upscale",
     resources:
-        # one solve in memory at a time: pressure, 3 face arrays, cell velocities, masks
-        mem_mb=lambda w: 400 + 90 * upscale_cells(w) // 10**6,
+        mem_mb=upscale_mem_mb,
     log:
         f"{LOGS}/upscale/{{case}}/K_{{snap}}.log",
     script:
