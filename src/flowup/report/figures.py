@@ -204,6 +204,20 @@ def plot_load_porosity(
     return save(fig, out)
 
 
+def _components(ax: Any, table: pd.DataFrame, pap: pd.DataFrame | None, x: str,
+                path: bool = True, size: float = 36, paper_size: float = 20) -> None:
+    """K11, K22, K33 (``COMPONENT_STYLE``) against column ``x``: the paper's in grey
+    behind, flowup's in colour."""
+    if pap is not None and not pap.empty:
+        for k, (_, marker, _label) in COMPONENT_STYLE.items():
+            _scatter_branches(ax, pap, x, _paper_col(k), PAPER_COLOUR, marker,
+                              "paper" if k == "K11" else None, size=paper_size, zorder=2,
+                              path=path)
+    for k, (colour, marker, label) in COMPONENT_STYLE.items():
+        _scatter_branches(ax, table, x, _paper_col(k), colour, marker, label, size=size,
+                          path=path)
+
+
 def plot_load_K(
     table: pd.DataFrame, case: str, out: str | os.PathLike, paper: pd.DataFrame | None = None
 ) -> list[Path]:
@@ -215,13 +229,8 @@ def plot_load_K(
     plain = _plain(table)
     if plain.empty:
         plain = table
-    if pap is not None:
-        pap_plain = _plain(pap) if not _plain(pap).empty else pap
-        for k, (_, marker, _label) in COMPONENT_STYLE.items():
-            _scatter_branches(ax, pap_plain, "load_kpa", _paper_col(k), PAPER_COLOUR, marker,
-                              "paper" if k == "K11" else None, size=20, zorder=2)
-    for k, (colour, marker, label) in COMPONENT_STYLE.items():
-        _scatter_branches(ax, plain, "load_kpa", _paper_col(k), colour, marker, label)
+    pap_plain = None if pap is None else (_plain(pap) if not _plain(pap).empty else pap)
+    _components(ax, plain, pap_plain, "load_kpa")
     ax.set_xlabel(LOAD_LABEL)
     ax.set_ylabel(K_LABEL)
     _title(ax, f"({case}) load - conductivity")
@@ -237,13 +246,7 @@ def plot_porosity_K(
     ax = axes[0, 0]
     pap = _kscaled(_paper_rows(paper))
     table = _kscaled(table)
-    if pap is not None:
-        for k, (_, marker, _label) in COMPONENT_STYLE.items():
-            _scatter_branches(ax, pap, "porosity", _paper_col(k), PAPER_COLOUR, marker,
-                              "paper" if k == "K11" else None, size=20, zorder=2, path=False)
-    for k, (colour, marker, label) in COMPONENT_STYLE.items():
-        _scatter_branches(ax, table, "porosity", _paper_col(k), colour, marker, label,
-                          path=False)
+    _components(ax, table, pap, "porosity", path=False)
     ax.set_xlabel(POROSITY_LABEL)
     ax.set_ylabel(K_LABEL)
     _title(ax, f"({case}) porosity - conductivity")
@@ -267,14 +270,7 @@ def plot_overview(
         pap = None if pap is None else _plain(pap)
         for row, x in ((0, "load_kpa"), (1, "porosity")):
             ax = axes[row, j]
-            if pap is not None and not pap.empty:
-                for k, (_, marker, _l) in COMPONENT_STYLE.items():
-                    _scatter_branches(ax, pap, x, _paper_col(k), PAPER_COLOUR, marker,
-                                      "paper" if k == "K11" else None, size=12, zorder=2,
-                                      path=row == 0)
-            for k, (colour, marker, label) in COMPONENT_STYLE.items():
-                _scatter_branches(ax, table, x, _paper_col(k), colour, marker, label, size=18,
-                                  path=row == 0)
+            _components(ax, table, pap, x, path=row == 0, size=18, paper_size=12)
             ax.set_xlabel(LOAD_LABEL if row == 0 else POROSITY_LABEL)
             ax.tick_params(labelsize=8)
             if row == 1:
