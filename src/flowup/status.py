@@ -23,17 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-#: Studies of the Biot examples when no ``config/biot/*.yaml`` is found (mirrors
-#: workflow/rules/biot.smk, which runs one study per YAML file there).
-BIOT_EXAMPLES = (
-    "ex61_ck0",
-    "ex61_ck5",
-    "ex61_ck7",
-    "ex63_soft",
-    "ex63_stiff",
-    "ex63_soft_eta050",
-    "ex63_stiff_eta050",
-)
+from flowup.io import ArtifactError
+
 ERROR_PATTERN = re.compile(
     r"Traceback \(most recent call last\)|\bError\b|\bERROR\b|^error:|Exception|NotImplemented",
     re.MULTILINE,
@@ -120,33 +111,27 @@ def _files(directory: Path, pattern: re.Pattern[str]) -> dict[str, Path]:
 
 
 def _converged(path: Path) -> bool | None:
-    """``converged`` attribute of a Stokes artifact; None when unreadable."""
+    """``converged`` of a Stokes summary (:func:`flowup.flow.io.read_stokes_summary`);
+    None when unreadable."""
     os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
-    import h5py
-    import numpy as np
+    from flowup.flow.io import read_stokes_summary
 
     try:
-        with h5py.File(path, "r") as h5:
-            v = h5.attrs.get("converged")
-    except Exception:  # h5py raises OSError/KeyError on damage
+        return read_stokes_summary(path).converged
+    except ArtifactError:
         return None
-    if v is None:
-        return True  # no flag: the stage did not report a failure
-    if isinstance(v, (bytes, str)):
-        s = v.decode() if isinstance(v, bytes) else v
-        return s.strip().lower() in ("true", "1", "yes")
-    return bool(np.asarray(v).item())
 
 
 def _readable(path: Path) -> bool:
+    """Whether a conductivity artifact reads (:func:`flowup.upscale.io.read_conductivity`)."""
     os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
-    import h5py
+    from flowup.upscale.io import read_conductivity
 
     try:
-        with h5py.File(path, "r"):
-            return True
-    except Exception:
+        read_conductivity(path)
+    except ArtifactError:
         return False
+    return True
 
 
 def failed_markers(directory: Path) -> list[Path]:
@@ -249,9 +234,21 @@ def case_status(
         else:
             st.conductivities.failed += 1
             st.failed.append(f"{path} (unreadable)")
-    st.table.done = int((root / "fit" / "table.csv").is_file())
-    st.fit.done = int((root / "fit" / "ck_fit.json").is_file())
-    st.biot.done = int((results / "biot" / "cases" / f"{case}.json").is_file())
+    from flowup.biot.io import read_metrics
+    from flowup.fit.io import read_fit, read_fit_table
+
+    for count, path, reader in ((st.table, root / "fit" / "table.csv", read_fit_table),
+                                (st.fit, root / "fit" / "ck_fit.json", read_fit),
+                                (st.biot, results / "biot" / "cases" / f"{case}.json",
+                                 read_metrics)):
+        if path.is_file():
+            try:
+                reader(path)
+            except (ArtifactError, ValueError) as exc:
+                count.failed = 1
+                st.failed.append(f"{path} (unreadable: {exc})")
+            else:
+                count.done = 1
     if expected and expected.get("richardson"):
         st.richardson.expected = 1
     st.richardson.done = int((root / "richardson" / "estimate.csv").is_file())
@@ -268,15 +265,12 @@ def case_status(
     return st
 
 
-def biot_studies(config_path: Path | None, results: Path) -> list[str]:
-    """Expected Biot examples: ``config/biot/*.yaml`` beside the config, else the default
-    list, plus any study already in the results."""
-    studies: list[str] = []
-    biot_dir = None if config_path is None else config_path.parent / "biot"
-    if biot_dir is not None and biot_dir.is_dir():
-        studies = sorted(p.stem for p in biot_dir.glob("*.yaml"))
-    if not studies:
-        studies = list(BIOT_EXAMPLES)
+def biot_studies(results: Path) -> list[str]:
+    """Expected Biot examples: the shipped studies the workflow runs
+    (:func:`flowup.biot.study.example_names`), plus any other study found in the results."""
+    from flowup.biot.study import example_names
+
+    studies = example_names()
     ex = results / "biot" / "examples"
     if ex.is_dir():
         studies += sorted({p.name.split(".", 1)[0] for p in ex.iterdir()
@@ -290,7 +284,9 @@ def biot_examples_status(
     """``{study: "done" | "failed" | "pending"}`` of the Biot examples."""
     out = {}
     ex = results / "biot" / "examples"
-    for study in studies if studies is not None else list(BIOT_EXAMPLES):
+    if studies is None:
+        studies = biot_studies(results)
+    for study in studies:
         if (ex / f"{study}.failed").exists() or (ex / f"{study}.json.failed").exists():
             out[study] = "failed"
         elif (ex / f"{study}.json").is_file():
@@ -399,7 +395,7 @@ def collect(
         "results_dir": str(results),
         "config": str(cfg) if cfg is not None and cfg.is_file() else None,
         "cases": {s.case: s.as_dict() for s in statuses},
-        "biot_examples": biot_examples_status(results, logs, biot_studies(cfg, results)),
+        "biot_examples": biot_examples_status(results, logs),
         "summary": (results / "summary.md").is_file(),
         "disk": disk_usage(results),
     }

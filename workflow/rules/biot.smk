@@ -1,11 +1,15 @@
 # Biot stage (paper §6): Examples 6.1-6.3 and Example 6.1 driven by each case's kappa(eta).
 
+from flowup.biot.study import example_dir as _biot_example_dir
+from flowup.biot.study import example_names as _biot_example_names
+
 BIOT = config.get("biot", {})
-# config/biot/*.yaml: Example 6.1/6.2 (alpha_CK = 0, 5, 7) and 6.3 (stiffness variants,
-# from the stated porosity 0.35 and from 0.5, which is what reproduces Table 4).
-BIOT_EXAMPLES = ["ex61_ck0", "ex61_ck5", "ex61_ck7",
-                 "ex63_soft", "ex63_stiff", "ex63_soft_eta050", "ex63_stiff_eta050"]
-BIOT_CASE_BASE = "config/biot/ex61_ck7.yaml"
+# The shipped example studies (flowup.biot.study.example_names: Example 6.1/6.2 with
+# alpha_CK = 0, 5, 7 and 6.3's stiffness variants, from the stated porosity 0.35 and from
+# 0.5, which is what reproduces Table 4).
+BIOT_EXAMPLE_DIR = _biot_example_dir()
+BIOT_EXAMPLES = _biot_example_names()
+BIOT_CASE_BASE = str(BIOT_EXAMPLE_DIR / "ex61_ck7.yaml")
 
 
 def biot_targets():
@@ -19,7 +23,7 @@ def biot_targets():
 
 rule biot_example:
     input:
-        study="config/biot/{study}.yaml",
+        study=lambda w: str(BIOT_EXAMPLE_DIR / f"{w.study}.yaml"),
     output:
         h5=f"{RESULTS}/biot/examples/{{study}}.h5",
         json=f"{RESULTS}/biot/examples/{{study}}.json",

@@ -73,6 +73,13 @@ def biot_cases_on():
     return BIOT.get("per_case", True)
 
 
+def stokes_summaries():
+    """(case, snap, axis) -> Stokes summary of every solve of the main chain: the solves
+    whose convergence the summary lists."""
+    return {(c, s, a): f"{RESULTS}/{c}/flow/stokes_{s}_{a}.h5"
+            for c in CASES for s in snaps(c) for a in axes_of(c)}
+
+
 def report_figure_targets():
     t = []
     for case in CASES:
@@ -266,6 +273,7 @@ rule report_summary:
         biot=lambda w: biot_targets(),
         richardson=lambda w: [f"{RESULTS}/{c}/richardson/estimate.csv" for c in richardson_cases()],
         comparison=lambda w: [f"{RESULTS}/{c}/comparison/table.csv" for c in comparison_cases()],
+        stokes=lambda w: list(stokes_summaries().values()),
     output:
         md=f"{RESULTS}/summary.md",
         html=report(f"{RESULTS}/summary.html", caption="../report/summary.rst",
@@ -277,7 +285,7 @@ rule report_summary:
                                  if biot_examples_on() else []),
         biot_cases=lambda w: ([f"{RESULTS}/biot/cases/{c}.json" for c in CASES]
                               if biot_cases_on() else []),
-        results=RESULTS,
+        stokes_keys=lambda w: ["/".join(k) for k in stokes_summaries()],
         richardson_cases=lambda w: richardson_cases(),
         comparison_cases=lambda w: comparison_cases(),
         paper=paper_reference_dir(),

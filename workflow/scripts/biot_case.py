@@ -1,6 +1,5 @@
 """Adapter: Example 6.1 driven by one case's fitted kappa(eta) -> HDF5 + JSON."""
 
-import json
 import logging
 
 import yaml
@@ -8,14 +7,14 @@ import yaml
 from flowup.biot import load_study
 from flowup.biot.io import write_metrics, write_result
 from flowup.biot.study import case_study
+from flowup.fit.io import read_fit
 from flowup.io import provenance
 
 logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
 case = snakemake.wildcards.case
 with open(snakemake.input.study) as fh:
     base = yaml.safe_load(fh)
-with open(snakemake.input.fit) as fh:
-    fit = json.load(fh)
+fit = read_fit(snakemake.input.fit).mean
 study = load_study(case_study(base, fit, name=f"case_{case}"))
 result = study.run()
 prov = provenance(case=case, wildcards=dict(snakemake.wildcards), config=study.config)

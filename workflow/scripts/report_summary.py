@@ -14,7 +14,8 @@ make_summary(
     snakemake.output.html,
     biot_example_paths={Path(f).stem: f for f in p.biot_examples} if p.biot_examples else None,
     biot_case_paths={Path(f).stem: f for f in p.biot_cases},
-    results_dir=p.results,
+    stokes_paths={tuple(k.split("/")): f
+                  for k, f in zip(p.stokes_keys, snakemake.input.stokes, strict=True)},
     viscosity=dict(p.viscosity),
     paper=p.paper or None,
     provenance={

@@ -20,14 +20,15 @@ import dataclasses
 import json
 import os
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from flowup.biot.solver import SERIES_UNITS, BiotResult, metrics
+from flowup.io import ArtifactError, read_artifact, write_artifact
 from flowup.io import provenance as _provenance
-from flowup.io import read_artifact, write_artifact
 
 _METRIC_UNITS = {
     "t_at": "s",
@@ -129,7 +130,147 @@ def write_metrics(
     return path
 
 
-def read_result(path: str | os.PathLike) -> dict[str, Any]:
-    """Read a Biot artifact back: ``{"data": {...}, "units": {...}, "attrs": {...}}``."""
+@dataclass(frozen=True)
+class BiotProfiles:
+    """A Biot artifact read back (:func:`read_result`): profiles over the stored times.
+
+    Attributes
+    ----------
+    x_nodes : numpy.ndarray
+        (M+1,) m.
+    x_cells : numpy.ndarray
+        (M,) m.
+    times : numpy.ndarray
+        (S,) s, the stored times.
+    u : numpy.ndarray
+        (S, M+1) displacement, m.
+    p : numpy.ndarray
+        (S, M) pressure, Pa.
+    eta : numpy.ndarray
+        (S, M) porosity, 1.
+    kappa : numpy.ndarray
+        (S, M) permeability, m^2.
+    q : numpy.ndarray
+        (S, M+1) Darcy flux, m/s.
+    series : dict of str to numpy.ndarray
+        Per-step scalars (``series/<name>``).
+    metrics : dict of str to float
+        ``metrics/<name>`` (T_eq NaN if not reached).
+    units : dict of str to str
+        Units by field name (``"u"``, ``"p"``, ..., ``"x_nodes"``) and by dataset path.
+    attrs : dict
+        Root attributes (parameters, permeability, provenance ...).
+    """
+
+    x_nodes: np.ndarray
+    x_cells: np.ndarray
+    times: np.ndarray
+    u: np.ndarray
+    p: np.ndarray
+    eta: np.ndarray
+    kappa: np.ndarray
+    q: np.ndarray
+    series: Mapping[str, np.ndarray]
+    metrics: Mapping[str, float]
+    units: Mapping[str, str]
+    attrs: Mapping[str, Any]
+
+    def index_at(self, t: float) -> int:
+        """Index of the stored time closest to ``t`` (s)."""
+        return int(np.argmin(np.abs(self.times - t)))
+
+
+#: Field of :class:`BiotProfiles` -> dataset written by :func:`write_result`.
+PROFILE_DATASETS = {
+    "x_nodes": "x_nodes",
+    "x_cells": "x_cells",
+    "times": "profiles/t",
+    "u": "profiles/u",
+    "p": "profiles/p",
+    "eta": "profiles/eta",
+    "kappa": "profiles/kappa",
+    "q": "profiles/q",
+}
+
+
+def read_result(path: str | os.PathLike) -> BiotProfiles:
+    """Read a Biot artifact written by :func:`write_result`.
+
+    Raises
+    ------
+    flowup.io.ArtifactError
+        Naming the file when it is missing, damaged or lacks a dataset of the layout.
+    """
     art = read_artifact(path)
-    return {"data": art.data, "units": art.units, "attrs": art.attrs}
+    fields = {k: np.asarray(art[name], dtype=float) for k, name in PROFILE_DATASETS.items()}
+    units = {**art.units, **{k: art.units.get(name, "") for k, name in PROFILE_DATASETS.items()}}
+    series = {k[len("series/"):]: np.asarray(v) for k, v in art.data.items()
+              if k.startswith("series/")}
+    mets = {k[len("metrics/"):]: float(v) for k, v in art.data.items()
+            if k.startswith("metrics/")}
+    return BiotProfiles(**fields, series=series, metrics=mets, units=units,
+                        attrs=dict(art.attrs))
+
+
+@dataclass(frozen=True)
+class BiotMetrics:
+    """The JSON of :func:`write_metrics` read back (:func:`read_metrics`).
+
+    Attributes
+    ----------
+    study : str
+        Name of the study.
+    t_at : float
+        Time of the metrics, s.
+    u_inf_mm, p_inf_kpa : float
+        Max norms of displacement (mm) and pressure (kPa) at ``t_at``.
+    eta_min, eta_max : float
+        Porosity range at ``t_at``, 1.
+    T_eq : float
+        Time to equilibrium, s (NaN if not reached).
+    lambda_Pa, mu_Pa : float
+        Lame parameters of the study, Pa.
+    alpha_ck : float
+        Carman-Kozeny exponent of the permeability (NaN when it is not a Carman-Kozeny law).
+    """
+
+    study: str
+    t_at: float
+    u_inf_mm: float
+    p_inf_kpa: float
+    eta_min: float
+    eta_max: float
+    T_eq: float
+    lambda_Pa: float
+    mu_Pa: float
+    alpha_ck: float
+
+
+def read_metrics(path: str | os.PathLike) -> BiotMetrics:
+    """Read the JSON written by :func:`write_metrics`.
+
+    Raises
+    ------
+    flowup.io.ArtifactError
+        Naming the file when it is missing, not JSON or lacks a key.
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise ArtifactError(f"{p}: Biot result does not exist") from None
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ArtifactError(f"{p}: not a readable JSON Biot result: {exc}") from exc
+    names = [f.name for f in dataclasses.fields(BiotMetrics)]
+    try:
+        values = {k: data[k] for k in names}
+    except (KeyError, TypeError):
+        missing = [k for k in names if not isinstance(data, dict) or k not in data]
+        raise ArtifactError(f"{p}: not written by flowup.biot.io.write_metrics "
+                            f"(missing {missing})") from None
+    try:
+        return BiotMetrics(study=str(values.pop("study")),
+                           **{k: float("nan") if v is None else float(v)
+                              for k, v in values.items()})
+    except (TypeError, ValueError) as exc:
+        raise ArtifactError(f"{p}: malformed Biot result: {exc}") from exc

@@ -44,6 +44,7 @@ from flowup.biot.permeability import (
 
 if TYPE_CHECKING:
     from flowup.biot.solver import BiotResult, Method
+    from flowup.fit.carman_kozeny import CKFit
 
 
 class StudyError(ValueError):
@@ -393,7 +394,27 @@ def _build(raw: Any, path: Path | None) -> Study:
     )
 
 
-def case_study(base: Mapping[str, Any], fit: Mapping[str, Any], name: str) -> dict[str, Any]:
+def example_dir() -> Path:
+    """Directory of the shipped Biot example studies (``config/biot/*.yaml``).
+
+    The one place that knows where the examples live; :func:`example_names` and the
+    workflow (``workflow/rules/biot.smk``) go through it.
+    """
+    return Path(__file__).resolve().parents[3] / "config" / "biot"
+
+
+def example_names() -> list[str]:
+    """Names of the shipped Biot example studies (file stems, sorted).
+
+    Examples
+    --------
+    >>> "ex61_ck7" in example_names()
+    True
+    """
+    return sorted(p.stem for p in example_dir().glob("*.yaml"))
+
+
+def case_study(base: Mapping[str, Any], fit: CKFit, name: str) -> dict[str, Any]:
     """Study of a pipeline case: ``base`` (e.g. Example 6.1) with the case's fitted kappa(eta).
 
     The Biot examples run near eta0 = 0.35 while the DEM packings sit near 0.37-0.39, so the
@@ -405,15 +426,16 @@ def case_study(base: Mapping[str, Any], fit: Mapping[str, Any], name: str) -> di
     ----------
     base : mapping
         Study content (as read from YAML); not modified.
-    fit : mapping
-        ``ck_fit.json`` content; needs ``alpha2`` (falls back to ``alpha1``).
+    fit : CKFit
+        The case's mean-diagonal fit (:func:`flowup.fit.io.read_fit` ``.mean``); its
+        ``alpha2`` is used (``alpha1`` when there is no normalized fit).
     name : str
         Name of the new study.
     """
-    exponent = fit.get("alpha2")
-    if exponent is None or not math.isfinite(float(exponent)):
-        exponent = fit.get("alpha1")
-    if exponent is None or not math.isfinite(float(exponent)):
+    exponent = fit.alpha2
+    if not math.isfinite(exponent):
+        exponent = fit.alpha1
+    if not math.isfinite(exponent):
         raise StudyError(f"study {name!r}: the case's fit has no finite alpha2/alpha1")
     out = {k: v for k, v in base.items() if k != "permeability"}
     out["name"] = name

@@ -459,6 +459,21 @@ def _truthy(v: Any) -> bool:
         return False
 
 
+def _too_few_rows(table: pd.DataFrame, n_usable: int) -> str:
+    """Why a table leaves fewer than 2 rows to fit, naming its case and the axes it has."""
+    cases = sorted({str(c) for c in table["case"].dropna()}) if "case" in table else []
+    where = f"case {', '.join(cases)}: " if cases else ""
+    vals = table[list(COMPONENTS)].apply(pd.to_numeric, errors="coerce")
+    present = [k for k in COMPONENTS if np.isfinite(vals[k].to_numpy(dtype=float)).any()]
+    if len(present) < len(COMPONENTS):
+        axes = ", ".join("xyz"[COMPONENTS.index(k)] for k in present) or "none"
+        return (f"{where}the Carman-Kozeny fit needs K11, K22 and K33 (the mean of the "
+                f"diagonal) but only axes {axes} were solved (K {', '.join(present) or '-'}"
+                "); solve all three axes (flow.axes: [x, y, z])")
+    return (f"{where}need at least 2 usable rows for a fit, got {n_usable} of {len(table)} "
+            "(rows must be converged with finite, positive porosity and K11, K22, K33)")
+
+
 def reference_state(
     table: pd.DataFrame, load_kpa: float = 100.0, branch: str = "L"
 ) -> ReferenceState | None:
@@ -542,7 +557,7 @@ def fit_table(
     mask = usable_rows(table)
     data = table[mask]
     if len(data) < 2:
-        raise ValueError(f"need at least 2 usable rows for a fit, got {len(data)}")
+        raise ValueError(_too_few_rows(table, len(data)))
     eta = data["porosity"].to_numpy(dtype=float)
     kdiag = data[list(COMPONENTS)].to_numpy(dtype=float)
     k0 = K0 if K0 is not None else (None if reference is None else reference.K_mean)

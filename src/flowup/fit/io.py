@@ -4,7 +4,10 @@
 * :func:`write_table` writes it as CSV plus one HDF5 artifact (``flowup.io``);
 * :func:`read_table` reads a table CSV/HDF5 -- also the paper's reference CSVs
   (``load_kPa``, ``phase``, ``K11_e7``...) -- into canonical column names;
-* :func:`write_fit` writes a :class:`~flowup.fit.carman_kozeny.CKFitSet` as JSON plus HDF5.
+* :func:`read_fit_table` reads a table as :func:`write_table` wrote it (the report's reader);
+* :func:`write_fit` writes a :class:`~flowup.fit.carman_kozeny.CKFitSet` as JSON plus HDF5;
+* :func:`read_fit` reads that JSON back into a :class:`FitArtifact` (the fits themselves,
+  so a reader evaluates a law or its confidence band with the fit stage's own code).
 
 Canonical table columns (SI; K in m^2/(Pa s))::
 
@@ -17,20 +20,22 @@ plus the optional ``porosity_rule_I`` (after ``porosity``) and ``conventions`` (
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from flowup.fit.carman_kozeny import COMPONENTS, CKFit, CKFitSet, PowerLawFit
+from flowup.fit.carman_kozeny import COMPONENTS, CKFit, CKFitSet, PowerLawFit, ReferenceState
 from flowup.fit.units import SI_UNITS
+from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
 from flowup.io import provenance as _provenance
-from flowup.io import read_artifact, write_artifact, write_atomic
 
 TENSOR_COLUMNS = ("K11", "K22", "K33", "K12", "K13", "K21", "K23", "K31", "K32")
 _TENSOR_INDEX = {f"K{i + 1}{j + 1}": (i, j) for i in range(3) for j in range(3)}
@@ -258,6 +263,50 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
     return normalize_columns(df, source=str(p))
 
 
+#: Text columns of a written table (read back as str, so that snap ``01`` stays ``01``).
+_TEXT_COLUMNS = ("case", "snap", "branch", CONVENTIONS_COLUMN)
+
+
+def read_fit_table(path: str | os.PathLike) -> pd.DataFrame:
+    """Read ``results/{case}/fit/table.csv`` as :func:`write_table` wrote it.
+
+    Unlike :func:`read_table` (which also accepts the paper's CSVs), no column is renamed
+    or rescaled: the columns are :data:`TABLE_COLUMNS` plus the optional ones.
+
+    Parameters
+    ----------
+    path : path-like
+        The table CSV.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns as written (K in m^2/(Pa s)); ``case``, ``snap``, ``branch`` as str,
+        ``converged*`` as bool.
+
+    Raises
+    ------
+    TableError
+        Naming the file when it is missing, unparsable or lacks a column of
+        :data:`TABLE_COLUMNS`.
+    """
+    p = Path(path)
+    dtype = dict.fromkeys(_TEXT_COLUMNS, str)
+    try:
+        df = pd.read_csv(p, dtype=dtype)
+    except FileNotFoundError:
+        raise TableError(f"{p}: table does not exist") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise TableError(f"{p}: cannot parse table: {exc}") from exc
+    missing = [c for c in TABLE_COLUMNS if c not in df.columns]
+    if missing:
+        raise TableError(f"{p}: not a fit-stage table, missing column(s) {missing}")
+    for col in ("converged", "converged_x", "converged_y", "converged_z"):
+        if df[col].dtype != bool:
+            raise TableError(f"{p}: column {col!r} is not boolean (True/False)")
+    return df
+
+
 def _fit_datasets(prefix: str, fit: PowerLawFit, units: str) -> dict[str, tuple[Any, str]]:
     return {
         f"{prefix}/prefactor": (fit.prefactor, units),
@@ -348,6 +397,114 @@ def write_fit(
     attrs = {k: (float("nan") if v is None else v) for k, v in attrs.items()}
     write_artifact(h5_path, datasets, attrs=attrs, provenance_attrs=prov)
     return json_path, h5_path
+
+
+@dataclass(frozen=True)
+class FitArtifact:
+    """``ck_fit.json`` read back: the fits of :func:`flowup.fit.fit_table` and their units.
+
+    Attributes
+    ----------
+    fits : CKFitSet
+        Every fit with all its statistics (prefactors in ``units``), so that
+        :meth:`~flowup.fit.carman_kozeny.PowerLawFit.mean_band` gives the confidence band.
+    units : str
+        Units of the conductivities and prefactors (``m^2/(Pa s)`` in the workflow).
+    provenance : dict
+        The provenance written with the fit.
+    path : Path
+        The file read.
+    """
+
+    fits: CKFitSet
+    units: str
+    provenance: Mapping[str, Any]
+    path: Path
+
+    @property
+    def mean(self) -> CKFit:
+        """The fit of the mean of the diagonal (the paper's Table 2)."""
+        return self.fits.mean
+
+
+_POWER_LAW_FIELDS = tuple(f.name for f in dataclasses.fields(PowerLawFit))
+
+
+def _number(value: Any) -> float:
+    """JSON number; ``null`` (how :func:`json_safe` writes NaN) -> NaN."""
+    return float("nan") if value is None else float(value)
+
+
+def _power_law(rec: Mapping[str, Any], where: str) -> PowerLawFit:
+    missing = [k for k in _POWER_LAW_FIELDS if k not in rec]
+    if missing:
+        raise KeyError(f"{where}: missing {missing}")
+    kw: dict[str, Any] = {k: rec[k] for k in _POWER_LAW_FIELDS}
+    for k in ("prefactor", "exponent", "eta_scale", "log_prefactor_se", "exponent_se", "r2",
+              "rmse_log", "confidence", "log_porosity_mean"):
+        kw[k] = _number(kw[k])
+    for k in ("prefactor_ci", "exponent_ci"):
+        lo, hi = kw[k]
+        kw[k] = (_number(lo), _number(hi))
+    kw.update(n=int(kw["n"]), dof=int(kw["dof"]), anchored=bool(kw["anchored"]))
+    return PowerLawFit(**kw)
+
+
+def _ck(rec: Mapping[str, Any], where: str) -> CKFit:
+    norm = rec["normalized"]
+    return CKFit(
+        raw=_power_law(rec["raw"], f"{where}.raw"),
+        normalized=None if norm is None else _power_law(norm, f"{where}.normalized"),
+        eta0=None if rec["eta0"] is None else float(rec["eta0"]),
+        K0=None if rec["K0"] is None else float(rec["K0"]),
+    )
+
+
+def read_fit(path: str | os.PathLike) -> FitArtifact:
+    """Read ``ck_fit.json`` as :func:`write_fit` wrote it.
+
+    Parameters
+    ----------
+    path : path-like
+        The JSON file.
+
+    Returns
+    -------
+    FitArtifact
+
+    Raises
+    ------
+    flowup.io.ArtifactError
+        Naming the file when it is missing, not JSON, or lacks a key :func:`write_fit`
+        writes (the message names the key).
+    """
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text())
+    except FileNotFoundError:
+        raise ArtifactError(f"{p}: fit does not exist") from None
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ArtifactError(f"{p}: not a readable JSON fit: {exc}") from exc
+    try:
+        ref = data["reference"]
+        fits = CKFitSet(
+            mean=_ck(data["mean"], "mean"),
+            components={k: _ck(v, f"components.{k}") for k, v in data["components"].items()},
+            branches={k: _ck(v, f"branches.{k}") for k, v in data["branches"].items()},
+            reference=None if ref is None else ReferenceState(
+                porosity=float(ref["porosity"]),
+                K_diag=tuple(float(k) for k in ref["K_diag"]),  # type: ignore[arg-type]
+            ),
+            n_rows=int(data["n_rows"]),
+            n_excluded=int(data["n_excluded"]),
+        )
+        return FitArtifact(fits=fits, units=str(data["units"]),
+                           provenance=dict(data["provenance"]), path=p)
+    except KeyError as exc:
+        raise ArtifactError(f"{p}: not a fit written by flowup.fit.io.write_fit "
+                            f"(missing key {exc})") from None
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise ArtifactError(f"{p}: malformed fit: {exc}") from exc
 
 
 def record_from_conductivity(path: str | os.PathLike, case: str = "") -> dict[str, Any]:

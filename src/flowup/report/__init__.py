@@ -2,8 +2,9 @@
 
 Public API
 ----------
-Readers (:mod:`flowup.report.data`): ``read_case_table``, ``read_ck_fit``,
-``read_biot_metrics``, ``read_biot_profiles``, ``scan_solves``, ``to_paper``.
+Inputs (:mod:`flowup.report.data`, through the producers' readers): ``read_case_table``,
+``read_case_fit``, ``read_solves``, ``to_paper``; Biot results through
+:func:`flowup.biot.io.read_result` and :func:`flowup.biot.io.read_metrics`.
 Paper reference (:mod:`flowup.report.paper`): ``load_reference``, ``find_reference_dir``.
 Figures (:mod:`flowup.report.figures`): ``plot_load_porosity``, ``plot_load_K``,
 ``plot_porosity_K``, ``plot_overview``, ``plot_removal``, ``plot_ck_fit``,
@@ -13,23 +14,14 @@ File-level drivers for the workflow scripts (:mod:`flowup.report.build`): ``make
 See ``docs/figures.md``.
 """
 
-from flowup.report.data import (
-    read_biot_metrics,
-    read_biot_profiles,
-    read_case_table,
-    read_ck_fit,
-    scan_solves,
-    to_paper,
-)
+from flowup.report.data import read_case_fit, read_case_table, read_solves, to_paper
 from flowup.report.paper import find_reference_dir, load_reference
 
 __all__ = [
     "find_reference_dir",
     "load_reference",
-    "read_biot_metrics",
-    "read_biot_profiles",
+    "read_case_fit",
     "read_case_table",
-    "read_ck_fit",
-    "scan_solves",
+    "read_solves",
     "to_paper",
 ]

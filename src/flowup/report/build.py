@@ -1,8 +1,9 @@
 """From files to figures and summary: what the ``report_*`` workflow scripts call.
 
-Each ``make_*`` function reads its inputs (tolerating what :mod:`flowup.report.data`
-tolerates), draws or writes its outputs and returns the written paths, so the Snakemake
-scripts stay thin adapters.
+Each ``make_*`` function reads its inputs with the readers of the stages that wrote them
+(:mod:`flowup.report.data`), draws or writes its outputs and returns the written paths, so
+the Snakemake scripts stay thin adapters.  A missing or unreadable input raises naming the
+file: no figure or summary is written from part of its inputs.
 """
 
 from __future__ import annotations
@@ -17,16 +18,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from flowup.biot.io import read_metrics, read_result
+from flowup.fit.carman_kozeny import CKFit
 from flowup.io import ArtifactError, read_artifact, write_atomic
 from flowup.report import figures as F
-from flowup.report.data import (
-    CKFitSummary,
-    read_biot_metrics,
-    read_biot_profiles,
-    read_case_table,
-    read_ck_fit,
-    scan_solves,
-)
+from flowup.report.data import read_case_fit, read_case_table, read_solves
 from flowup.report.paper import PaperReference, load_reference
 from flowup.report.summary import build_summary
 
@@ -134,14 +130,14 @@ def _paper_fit(ref: PaperReference, case: str) -> dict[str, float] | None:
 
 
 def fit_extra_points(
-    fit: CKFitSummary, table: pd.DataFrame, parent_table: pd.DataFrame | None
+    fit: CKFit, table: pd.DataFrame, parent_table: pd.DataFrame | None
 ) -> pd.DataFrame | None:
     """Parent rows fitted together with a derived case (as the paper's D.r fit).
 
     Used when the fit's point count ``n`` exceeds the case's usable rows and the parent's
     loading snapshots at the case's loads make up the difference.
     """
-    if parent_table is None or fit.raw is None or fit.raw.n < 0:
+    if parent_table is None:
         return None
     usable = int(table["converged"].astype(bool).sum())
     if fit.raw.n <= usable:
@@ -164,7 +160,7 @@ def make_ck_figure(
     """Carman-Kozeny fits with data and 95 % band (paper Fig. 15)."""
     ref = _paper(paper)
     table = read_case_table(table_path, viscosity=viscosity)
-    fit = read_ck_fit(fit_path, viscosity=viscosity)
+    fit = read_case_fit(fit_path, viscosity=viscosity)
     parent = (read_case_table(parent_table_path, viscosity=viscosity)
               if parent_table_path else None)
     extra = fit_extra_points(fit, table, parent)
@@ -176,7 +172,7 @@ def make_ck_figure(
 
 def make_biot_profiles(h5_path: PathLike, study: str, out: PathLike) -> list[Path]:
     """u, p, eta, kappa at t = 0.2, 3, 5 s of one study (paper Fig. 16)."""
-    return _logged(F.plot_biot_profiles(read_biot_profiles(h5_path), study, _stem(out)),
+    return _logged(F.plot_biot_profiles(read_result(h5_path), study, _stem(out)),
                    f"biot {study}")
 
 
@@ -184,7 +180,7 @@ def make_biot_comparison(
     h5_paths: Mapping[str, PathLike], out: PathLike, t: float = 3.0, title: str = ""
 ) -> list[Path]:
     """Several studies at one time (paper Fig. 17; stiffness variants; cases)."""
-    profiles = {label: read_biot_profiles(p) for label, p in h5_paths.items()}
+    profiles = {label: read_result(p) for label, p in h5_paths.items()}
     return _logged(F.plot_biot_compare(profiles, _stem(out), t, title), title or "biot")
 
 
@@ -251,8 +247,14 @@ def _write_atomic(path: Path, text: str) -> None:
     write_atomic(path, lambda tmp: tmp.write_text(text))
 
 
-def _read_richardson(path: PathLike) -> pd.DataFrame:
-    return pd.read_csv(path, dtype={"snap": str})
+def _read_csv(path: PathLike) -> pd.DataFrame:
+    """A CSV of the upscale stage (Richardson estimate, conventions table)."""
+    try:
+        return pd.read_csv(path, dtype={"snap": str})
+    except FileNotFoundError:
+        raise ArtifactError(f"{path}: table does not exist") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ArtifactError(f"{path}: cannot parse table: {exc}") from exc
 
 
 def make_summary(
@@ -262,7 +264,7 @@ def make_summary(
     out_html: PathLike | None = None,
     biot_example_paths: Mapping[str, PathLike] | None = None,
     biot_case_paths: Mapping[str, PathLike] | None = None,
-    results_dir: PathLike | None = None,
+    stokes_paths: Mapping[tuple[str, str, str], PathLike] | None = None,
     viscosity: Mapping[str, float] | float = 1.0,
     paper: PaperReference | PathLike | None = None,
     provenance: Mapping[str, Any] | None = None,
@@ -270,39 +272,33 @@ def make_summary(
     richardson_paths: Mapping[str, PathLike] | None = None,
     comparison_paths: Mapping[str, PathLike] | None = None,
 ) -> list[Path]:
-    """Write ``summary.md`` (and ``summary.html``); unreadable inputs are listed, not fatal.
+    """Write ``summary.md`` (and ``summary.html``) from its declared inputs.
 
-    ``richardson_paths``: case -> ``results/{case}/richardson/estimate.csv``;
-    ``comparison_paths``: case -> ``results/{case}/comparison/table.csv``."""
+    ``stokes_paths``: ``(case, snap, axis)`` -> ``results/{case}/flow/stokes_{snap}_{axis}.h5``
+    (the solves checked for convergence); ``richardson_paths``: case ->
+    ``results/{case}/richardson/estimate.csv``; ``comparison_paths``: case ->
+    ``results/{case}/comparison/table.csv``.
+
+    Raises
+    ------
+    flowup.io.ArtifactError, flowup.fit.io.TableError
+        Naming the file, when an input is missing or unreadable (nothing is written).
+    """
     ref = _paper(paper)
-    missing: list[str] = []
 
     def mu(case: str) -> float:
         return viscosity.get(case, 1.0) if isinstance(viscosity, Mapping) else viscosity
 
-    def attempt(reader: Any, path: PathLike, *args: Any) -> Any:
-        try:
-            return reader(path, *args)
-        except (ArtifactError, OSError, ValueError, KeyError) as exc:
-            missing.append(str(exc))
-            return None
-
-    tables = {c: attempt(read_case_table, p, mu(c)) for c, p in table_paths.items()}
-    fits = {c: attempt(read_ck_fit, p, mu(c)) for c, p in fit_paths.items()}
-    ex = None
-    if biot_example_paths is not None:
-        ex = {s: m for s, p in biot_example_paths.items()
-              if (m := attempt(read_biot_metrics, p)) is not None}
-    cases = {s: m for s, p in (biot_case_paths or {}).items()
-             if (m := attempt(read_biot_metrics, p)) is not None}
-    solves = scan_solves(results_dir, list(table_paths)) if results_dir is not None else None
+    tables = {c: read_case_table(p, mu(c)) for c, p in table_paths.items()}
+    fits = {c: read_case_fit(p, mu(c)) for c, p in fit_paths.items()}
+    ex = (None if biot_example_paths is None else
+          {s: read_metrics(p) for s, p in biot_example_paths.items()})
+    cases = {s: read_metrics(p) for s, p in (biot_case_paths or {}).items()}
+    solves = read_solves(stokes_paths) if stokes_paths is not None else None
     prov = {**versions(), **dict(provenance or {})}
-    rich = {c: t for c, p in (richardson_paths or {}).items()
-            if (t := attempt(_read_richardson, p)) is not None}
-    comp = {c: t for c, p in (comparison_paths or {}).items()
-            if (t := attempt(_read_richardson, p)) is not None}
-    doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, missing, rich,
-                        comp)
+    rich = {c: _read_csv(p) for c, p in (richardson_paths or {}).items()}
+    comp = {c: _read_csv(p) for c, p in (comparison_paths or {}).items()}
+    doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, rich, comp)
     out_md = Path(out_md)
     out_md.parent.mkdir(parents=True, exist_ok=True)
     _write_atomic(out_md, doc.to_markdown())

@@ -24,14 +24,9 @@ from matplotlib.collections import PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
-from flowup.report.data import (
-    K_DIAG,
-    KMEAN_PAPER,
-    PAPER_SUFFIX,
-    BiotProfiles,
-    CKFitSummary,
-    loglog_band,
-)
+from flowup.biot.io import BiotProfiles
+from flowup.fit.carman_kozeny import CKFit, PowerLawFit
+from flowup.report.data import K_DIAG, KMEAN_PAPER, PAPER_SUFFIX
 
 #: Component -> (colour, marker, label).
 COMPONENT_STYLE = {
@@ -371,14 +366,20 @@ def _ck_panel(
     _legend(ax, loc="upper left")
 
 
+def _band(law: PowerLawFit, grid: np.ndarray) -> tuple[np.ndarray, ...] | None:
+    """The fit stage's band of the mean, scaled like the plotted K (None without dof)."""
+    if law.dof < 1:
+        return None
+    return tuple(b * K_SCALE for b in law.mean_band(grid))
+
+
 def plot_ck_fit(
     table: pd.DataFrame,
-    fit: CKFitSummary,
+    fit: CKFit,
     case: str,
     out: str | os.PathLike,
     paper_fit: Mapping[str, float] | None = None,
     extra_points: pd.DataFrame | None = None,
-    confidence: float = 0.95,
 ) -> list[Path]:
     """Raw ``K = C1 eta^a1`` (left) and normalized ``K = C2 (eta/eta0)^a2`` (right) fits
     with the fitted data, a 95 % confidence band and the paper's Table-2 curve.
@@ -387,8 +388,8 @@ def plot_ck_fit(
     ----------
     table : DataFrame
         The case's report table; converged rows with finite, positive K are the data.
-    fit : CKFitSummary
-        From :func:`flowup.report.data.read_ck_fit` (prefactors in the paper's units).
+    fit : CKFit
+        From :func:`flowup.report.data.read_case_fit` (prefactors in the paper's units).
     paper_fit : mapping, optional
         ``C1, alpha1, C2, alpha2, eta0`` of the paper (Table 2), Pa^-1 s^-1 cm^2.
     extra_points : DataFrame, optional
@@ -396,12 +397,11 @@ def plot_ck_fit(
 
     Notes
     -----
-    The band is the t-band of the mean of a log-log least-squares fit recomputed from the
-    plotted data (the fit's JSON has no parameter covariance); for the anchored normalized
-    fit it is the band of the one-parameter fit through ``(eta0, K0)``.
+    The band is the fit stage's t-band of the mean of each log-log least-squares fit
+    (:meth:`flowup.fit.carman_kozeny.PowerLawFit.mean_band`, from the statistics written
+    to ``ck_fit.json``); for the anchored normalized fit it is the band of the
+    one-parameter fit through ``(eta0, K0)``, of zero width at ``eta0``.
     """
-    from flowup.report.data import PowerLaw
-
     comps_cols = [_paper_col(k) for k in K_DIAG]
     data = table[table["converged"].astype(bool)].dropna(subset=["porosity", *comps_cols])
     data = data[(data[comps_cols] > 0).all(axis=1)]
@@ -415,7 +415,6 @@ def plot_ck_fit(
         ex_eta = ex["porosity"].to_numpy(float)
         ex_k = ex[KMEAN_PAPER].to_numpy(float) * K_SCALE
     all_eta = np.concatenate([eta, ex_eta])
-    all_k = np.concatenate([kmean, ex_k])
     lo, hi = (all_eta.min(), all_eta.max()) if all_eta.size else (0.35, 0.4)
     pad = 0.08 * (hi - lo if hi > lo else 0.01)
     grid = np.linspace(lo - pad, hi + pad, 200)
@@ -423,24 +422,26 @@ def plot_ck_fit(
     pf = dict(paper_fit) if paper_fit else None
     paper_raw = paper_norm = None
     if pf:
-        paper_raw = PowerLaw(pf["C1"], pf["alpha1"])
-        paper_norm = PowerLaw(pf["C2"], pf["alpha2"], eta_scale=pf["eta0"])
-    band_raw = loglog_band(all_eta, all_k, grid, confidence) if all_eta.size >= 3 else None
+        def paper_raw(e: np.ndarray, c: float = pf["C1"], a: float = pf["alpha1"]) -> Any:
+            return c * e**a
+
+        def paper_norm(e: np.ndarray, c: float = pf["C2"], a: float = pf["alpha2"],
+                       e0: float = pf["eta0"]) -> Any:
+            return c * (e / e0) ** a
     raw = fit.raw
-    r2 = f", $R^2$ = {raw.r2:.3f}" if raw is not None and np.isfinite(raw.r2) else ""
+    band_raw = _band(raw, grid)
+    r2 = f", $R^2$ = {raw.r2:.3f}" if np.isfinite(raw.r2) else ""
     title_raw = (
         f"({case}) $K = C_1\\eta^{{\\alpha_1}}$: $C_1$ = {raw.prefactor:.3g} "
         "Pa$^{-1}$ s$^{-1}$ cm$^2$, "
-        f"$\\alpha_1$ = {raw.exponent:.2f}{r2}" if raw is not None else f"({case}) raw fit: none"
+        f"$\\alpha_1$ = {raw.exponent:.2f}{r2}"
     )
     extra = (ex_eta, ex_k) if ex_eta.size else None
     _ck_panel(axes[0, 0], eta, kmean, comps, raw, grid, band_raw, paper_raw, title_raw, extra)
     norm = fit.normalized
     band_norm = None
     if norm is not None:
-        anchor = (norm.eta_scale, norm.prefactor * K_SCALE) if norm.anchored else None
-        if all_eta.size >= 3:
-            band_norm = loglog_band(all_eta, all_k, grid, confidence, anchor=anchor)
+        band_norm = _band(norm, grid)
         title_norm = (
             f"({case}) $K = C_2(\\eta/\\eta_0)^{{\\alpha_2}}$: $C_2$ = {norm.prefactor:.3g}, "
             f"$\\alpha_2$ = {norm.exponent:.2f}, $\\eta_0$ = {norm.eta_scale:.4f}"

@@ -33,23 +33,6 @@ BIOT4_CSV = "paper_biot_table4.csv"
 
 #: lambda and mu of Example 6.1 (Table 1; Table 4 row 0), Pa.
 LAMBDA0, MU0 = 2.8846e7, 1.9231e7
-#: Biot study -> (Carman-Kozeny exponent, lambda [Pa]) when its JSON does not say
-#: (workflow/rules/biot.smk names; the Table-3/4 rows are matched by these two values).
-BIOT_STUDIES = {
-    "ex61_ck0": (0.0, LAMBDA0),
-    "ex61_ck5": (5.0, LAMBDA0),
-    "ex61_ck7": (7.0, LAMBDA0),
-    "ex63_soft": (7.0, 1.5e7),
-    "ex63_stiff": (7.0, 6.0e7),
-    "ex63_soft_eta050": (7.0, 1.5e7),
-    "ex63_stiff_eta050": (7.0, 6.0e7),
-    "example_6_1_alpha0": (0.0, LAMBDA0),
-    "example_6_1_alpha5": (5.0, LAMBDA0),
-    "example_6_1_alpha7": (7.0, LAMBDA0),
-    "example_6_3_stiff1": (7.0, 1.5e7),
-    "example_6_3_stiff2": (7.0, 6.0e7),
-}
-
 #: Things in the paper's tables a reader of a comparison should know (see docs/figures.md).
 PAPER_NOTES = (
     "Table 2's normalized fit is anchored: C2 equals the measured mean K at 100 kPa (L) and "

@@ -17,8 +17,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from flowup.report.data import K_DIAG, KMEAN_PAPER, PAPER_SCALING, PAPER_SUFFIX, CKFitSummary
-from flowup.report.paper import BIOT_STUDIES, LAMBDA0, PAPER_NOTES, PaperReference
+from flowup.biot.io import BiotMetrics
+from flowup.fit.carman_kozeny import CKFit
+from flowup.report.data import K_DIAG, KMEAN_PAPER, PAPER_SUFFIX
+from flowup.report.paper import LAMBDA0, PAPER_NOTES, PaperReference
 
 KU = "Pa⁻¹ s⁻¹ cm²"
 DASH = "—"
@@ -132,6 +134,11 @@ def fmt(v: Any, digits: int = 3, kind: str = "g") -> str:
     return f"{x:.{digits}g}"
 
 
+def interval(ci: tuple[float, float], digits: int = 3) -> str:
+    """A confidence interval as ``[lo, hi]`` (unambiguous with negative bounds)."""
+    return f"[{fmt(ci[0], digits)}, {fmt(ci[1], digits)}]"
+
+
 def ratio(a: Any, b: Any) -> float:
     try:
         a, b = float(a), float(b)
@@ -224,7 +231,7 @@ def _ratio_summary(table: pd.DataFrame | None, paper_rows: pd.DataFrame) -> str:
     )
 
 
-def ck_comparison(fits: Mapping[str, CKFitSummary | None], paper: pd.DataFrame) -> Table:
+def ck_comparison(fits: Mapping[str, CKFit], paper: pd.DataFrame) -> Table:
     """Table 2 beside flowup's fits (C in the paper's units)."""
     cols = (
         "case",
@@ -241,15 +248,8 @@ def ck_comparison(fits: Mapping[str, CKFitSummary | None], paper: pd.DataFrame) 
         def rv(key: str, ref: Any = ref) -> float:
             return float(ref[key]) if ref is not None else float("nan")
 
-        if fit is None:
-            c1 = a1 = c2 = a2 = e0 = r2 = float("nan")
-            ci, n = DASH, DASH
-        else:
-            c1, a1, c2, a2, e0 = fit.C1, fit.alpha1, fit.C2, fit.alpha2, fit.eta0
-            r2 = fit.raw.r2 if fit.raw is not None else float("nan")
-            eci = fit.raw.exponent_ci if fit.raw is not None else None
-            ci = DASH if eci is None else f"{fmt(eci[0], 3)}-{fmt(eci[1], 3)}"
-            n = str(fit.raw.n) if fit.raw is not None and fit.raw.n >= 0 else DASH
+        c1, a1, c2, a2, e0 = fit.C1, fit.alpha1, fit.C2, fit.alpha2, fit.eta0
+        r2, ci, n = fit.raw.r2, interval(fit.raw.exponent_ci), str(fit.raw.n)
         rows.append((
             case,
             fmt(c1 * 1e3, 4), fmt(rv("C1") * 1e3, 4), fmt(ratio(c1, rv("C1")), 3, "f"),
@@ -266,24 +266,18 @@ _BIOT_COLS = (("u_inf_mm", "‖u(·,3)‖∞ [mm]", 6), ("p_inf_kpa", "‖p(·,3
               ("eta_min", "η_min(t=3) [-]", 6), ("eta_max", "η_max(t=3) [-]", 6))
 
 
-def _metric(m: Mapping[str, float] | None, key: str) -> float:
-    return float("nan") if m is None else float(m.get(key, float("nan")))
+def _metric(m: BiotMetrics, key: str) -> float:
+    return float(getattr(m, key))
 
 
-def _study_keys(study: str, m: Mapping[str, float]) -> tuple[float, float]:
-    """(Carman-Kozeny exponent, lambda [Pa]) of a study: from its JSON, else its name."""
-    alpha, lam = BIOT_STUDIES.get(study, (float("nan"), float("nan")))
-    a, lm = _metric(m, "alpha_ck"), _metric(m, "lambda_Pa")
-    lam = lm if math.isfinite(lm) else lam
-    if math.isfinite(a):
-        alpha = a
-    elif not math.isfinite(alpha) and math.isfinite(lam):
-        alpha = 0.0  # no exponent reported: kappa does not change (alpha_CK = 0)
-    return alpha, lam
+def _study_keys(m: BiotMetrics) -> tuple[float, float]:
+    """(Carman-Kozeny exponent, lambda [Pa]) of a study; a permeability that is not a
+    Carman-Kozeny law (no exponent) does not change with porosity: alpha_CK = 0."""
+    return (m.alpha_ck if math.isfinite(m.alpha_ck) else 0.0), m.lambda_Pa
 
 
 def biot_comparison(
-    metrics: Mapping[str, Mapping[str, float]], paper: PaperReference
+    metrics: Mapping[str, BiotMetrics], paper: PaperReference
 ) -> tuple[Table, Table]:
     """Tables 3 and 4 beside flowup's Biot examples.
 
@@ -301,7 +295,7 @@ def biot_comparison(
         cols4 += [f"{label} flowup", f"{label} paper", "ratio"]
     rows3, rows4 = [], []
     for study, m in metrics.items():
-        alpha, lam = _study_keys(study, m)
+        alpha, lam = _study_keys(m)
         if math.isfinite(lam) and np.isclose(lam, LAMBDA0, rtol=1e-3):
             ref = t3.loc[alpha] if (not t3.empty and alpha in t3.index) else None
             row = [study, fmt(alpha, 2)]
@@ -317,9 +311,7 @@ def biot_comparison(
             ref = hit.iloc[0] if len(hit) else None
         if ref is None:
             continue
-        mu = _metric(m, "mu_Pa")
-        mu = mu if math.isfinite(mu) else float(ref["mu_Pa"])
-        row = [study, fmt(lam / 1e7, 5), fmt(mu / 1e7, 5)]
+        row = [study, fmt(lam / 1e7, 5), fmt(m.mu_Pa / 1e7, 5)]
         for k, _, d in _BIOT_COLS:
             r = float(ref[k])
             row += [fmt(_metric(m, k), d), fmt(r, d), fmt(ratio(_metric(m, k), r), 4, "f")]
@@ -332,12 +324,12 @@ def biot_comparison(
     )
 
 
-def biot_cases_table(metrics: Mapping[str, Mapping[str, float]]) -> Table:
+def biot_cases_table(metrics: Mapping[str, BiotMetrics]) -> Table:
     cols = ["case", *[label for _, label, _ in _BIOT_COLS], "T_eq [s]"]
     rows = []
     for case, m in metrics.items():
-        rows.append((case, *[fmt(m.get(k), d) for k, _, d in _BIOT_COLS],
-                     fmt(m.get("T_eq"), 4)))
+        rows.append((case, *[fmt(_metric(m, k), d) for k, _, d in _BIOT_COLS],
+                     fmt(m.T_eq, 4)))
     return Table(tuple(cols), tuple(rows),
                  "Example 6.1 driven by each case's κ(η) (no paper counterpart).")
 
@@ -416,8 +408,8 @@ def not_converged(
         for _, r in solves[~solves["converged"].astype(bool)].iterrows():
             res = "" if not math.isfinite(float(r["residual"])) else (
                 f", residual {float(r['residual']):.2e}")
-            what = "unreadable" if not bool(r.get("readable", True)) else "not converged"
-            items.append(f"({r['case']}) snapshot {r['snap']}, axis {r['axis']}: {what}{res}")
+            items.append(f"({r['case']}) snapshot {r['snap']}, axis {r['axis']}: "
+                         f"not converged{res}")
             seen.add((str(r["case"]), str(r["snap"])))
     for case, t in tables.items():
         if t is None:
@@ -443,15 +435,14 @@ def _truthy(v: Any) -> bool:
 
 
 def build_summary(
-    tables: Mapping[str, pd.DataFrame | None],
-    fits: Mapping[str, CKFitSummary | None],
+    tables: Mapping[str, pd.DataFrame],
+    fits: Mapping[str, CKFit],
     paper: PaperReference,
-    biot_examples: Mapping[str, Mapping[str, float]] | None = None,
-    biot_cases: Mapping[str, Mapping[str, float]] | None = None,
+    biot_examples: Mapping[str, BiotMetrics] | None = None,
+    biot_cases: Mapping[str, BiotMetrics] | None = None,
     solves: pd.DataFrame | None = None,
     provenance: Mapping[str, Any] | None = None,
     figures: Sequence[str] = (),
-    missing: Sequence[str] = (),
     richardson: Mapping[str, pd.DataFrame] | None = None,
     comparison: Mapping[str, pd.DataFrame] | None = None,
 ) -> Document:
@@ -460,21 +451,19 @@ def build_summary(
     Parameters
     ----------
     tables : mapping
-        Case -> report table (:func:`flowup.report.data.read_case_table`) or None.
+        Case -> report table (:func:`flowup.report.data.read_case_table`).
     fits : mapping
-        Case -> fit (:func:`flowup.report.data.read_ck_fit`) or None.
+        Case -> fit in the paper's units (:func:`flowup.report.data.read_case_fit`).
     paper : PaperReference
         The paper's tables (may be empty).
     biot_examples, biot_cases : mapping, optional
-        Study/case -> metrics (:func:`flowup.report.data.read_biot_metrics`).
+        Study/case -> metrics (:func:`flowup.biot.io.read_metrics`).
     solves : DataFrame, optional
-        :func:`flowup.report.data.scan_solves` output.
+        :func:`flowup.report.data.read_solves` output.
     provenance : mapping, optional
         Key -> value lines of the run's provenance.
     figures : sequence of str
         Figure paths to list.
-    missing : sequence of str
-        Inputs that could not be read (listed, never hidden).
     richardson : mapping, optional
         Case -> ``richardson/estimate.csv`` table of the cases with a Richardson study.
     comparison : mapping, optional
@@ -486,17 +475,12 @@ def build_summary(
         "L = 1 cm] and fits of each case beside the paper's Tables 2-10; ratios are "
         "flowup/paper. K columns are scaled by 1e7 like the paper's tables (C1 by 1e3)."
     ))
-    scaling = (provenance or {}).get("paper_scaling", PAPER_SCALING)
     doc.add(Para(
-        "Conversion SI -> paper units: " + (
-            "`grain` - the physical conductivity of flowup's grains (radii as in the paper, "
-            "whose 1 cm box holds them), K_paper = 1e4 K_SI [m²/(Pa s)] × µ/(1 Pa s); "
-            "no rescaling by flowup's box edge (the K artifacts' K_paper rescale the box to "
-            "1 cm, (1 cm/box edge)² larger: 4.6× for the quick profile; see docs/figures.md)."
-            if scaling == "grain" else
-            "`box` - the geometry rescaled so that the case's box edge is 1 cm "
-            "(flowup.fit.units.to_paper_units)."
-        )
+        "Conversion SI -> paper units: the physical conductivity of flowup's grains (radii "
+        "as in the paper, whose 1 cm box holds them), K_paper = 1e4 K_SI [m²/(Pa s)] × "
+        "µ/(1 Pa s), with no rescaling by flowup's box edge; the K artifacts' K_paper "
+        "datasets hold the same values (flowup.fit.units.to_paper_units with the paper's "
+        "1 cm box; see docs/figures.md)."
     ))
     doc.add(Para(
         "Porosity columns: η flowup is the rule-I porosity of the trimmed sample (2 % per "
@@ -509,16 +493,11 @@ def build_summary(
     if not paper.available:
         doc.add(Para("Paper reference: " + "; ".join(paper.notes or ("not available",))
                      + " - the paper columns are empty."))
-    if missing:
-        doc.add(Heading(1, "Inputs not available"))
-        doc.add(Bullets(tuple(missing)))
 
     doc.add(Heading(1, "Porosity and conductivity per case (Tables 5-10)"))
     for case, table in tables.items():
         paper_rows = paper.case_table(case)
         doc.add(Heading(2, f"Case {case}"))
-        if table is None:
-            doc.add(Para("No table yet (`results/" + case + "/fit/table.csv` missing)."))
         if paper_rows.empty:
             doc.add(Para("The paper has no case of this name: no reference columns."))
         summary = _ratio_summary(table, paper_rows)

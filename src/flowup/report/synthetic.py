@@ -7,7 +7,6 @@ rule-I grids, Stokes solves, fit tables and fits, Biot studies -- with plausible
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,10 +17,6 @@ import pandas as pd
 from flowup.io import provenance, write_artifact
 
 LOADS = (100, 200, 300, 400, 500, 400, 300, 200, 100)
-#: Biot studies (workflow/rules/biot.smk) -> (Carman-Kozeny exponent, stiffness factor).
-STUDIES = {"ex61_ck0": (0.0, 1.0), "ex61_ck5": (5.0, 1.0), "ex61_ck7": (7.0, 1.0),
-           "ex63_soft": (7.0, 0.52), "ex63_stiff": (7.0, 2.08),
-           "ex63_soft_eta050": (7.0, 0.52), "ex63_stiff_eta050": (7.0, 2.08)}
 
 
 def levels(loads: Sequence[float] = LOADS) -> list[tuple[str, float, str]]:
@@ -65,26 +60,14 @@ def table_frame(
     return pd.DataFrame(rows)
 
 
-def write_ck_fit(table: pd.DataFrame, path: str | os.PathLike, eta0: float | None = None) -> Path:
-    """``ck_fit.json`` from the fit stage's own code when importable, else the same keys."""
+def write_ck_fit(table: pd.DataFrame, path: str | os.PathLike) -> Path:
+    """``ck_fit.json`` (+ ``.h5``) of ``table`` from the fit stage's own code."""
+    from flowup.fit import fit_table
+    from flowup.fit.io import write_fit
+
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        from flowup.fit import fit_table
-        from flowup.fit.io import write_fit
-    except ImportError:
-        fit_table = None
-    if fit_table is not None:
-        res = fit_table(table)
-        write_fit(res, p, p.with_suffix(".h5"))
-        return p
-    ok = table[table["converged"]]
-    k = ok[["K11", "K22", "K33"]].mean(axis=1)
-    a1, b1 = np.polyfit(np.log(ok["porosity"]), np.log(k), 1)
-    e0 = eta0 or float(ok["porosity"].iloc[0])
-    p.write_text(json.dumps({"C1": float(np.exp(b1)), "alpha1": float(a1),
-                             "C2": float(np.exp(b1) * e0**a1), "alpha2": float(a1),
-                             "eta0": e0, "units": "m^2/(Pa s)"}))
+    write_fit(fit_table(table), p, p.with_suffix(".h5"))
     return p
 
 
@@ -153,34 +136,23 @@ def write_solid(path: str | os.PathLike, n: int = 12, seed: int = 0) -> Path:
                           provenance_attrs=provenance(case="synthetic"))
 
 
-def write_biot(h5_path: str | os.PathLike, alpha: float = 0.0, stiffness: float = 1.0,
-               M: int = 20) -> tuple[Path, Path]:
-    """A Biot study (``.h5`` profiles + ``.json`` metrics) with Example-6.1-like shapes."""
-    x_nodes = np.linspace(0.0, 1.0, M + 1)
-    x_cells = 0.5 * (x_nodes[1:] + x_nodes[:-1])
-    times = np.round(np.arange(0.0, 10.0 + 1e-9, 0.1), 10)
-    on = np.clip(times / 0.5, 0, 1)[:, None] * (times <= 3.0)[:, None] + (times > 3.0)[
-        :, None] * np.exp(-(times[:, None] - 3.0) * 1.5)
-    shape_p = x_cells * (2 - x_cells)
-    p = 6.0e5 * (1 + 0.005 * alpha) * on * shape_p[None, :]
-    u = -1.0e-3 / stiffness * on * (x_nodes * (1 - x_nodes))[None, :] * 4
-    eta = 0.35 - 0.005 / stiffness * on * (1 - 2 * x_cells)[None, :]
-    kappa = 1e-9 * (eta / 0.35) ** alpha
-    h5 = write_artifact(
-        h5_path,
-        {"x_nodes": (x_nodes, "m"), "x_cells": (x_cells, "m"), "profiles/t": (times, "s"),
-         "profiles/u": (u, "m"), "profiles/p": (p, "Pa"), "profiles/eta": (eta, "1"),
-         "profiles/kappa": (kappa, "m^2"), "series/p_max": (np.abs(p).max(axis=1), "Pa")},
-        provenance_attrs=provenance(case="synthetic"),
-    )
-    i3 = int(np.argmin(np.abs(times - 3.0)))
-    metrics = {"u_inf_mm": float(np.abs(u[i3]).max() * 1e3),
-               "p_inf_kpa": float(np.abs(p[i3]).max() / 1e3),
-               "eta_min": float(eta[i3].min()), "eta_max": float(eta[i3].max()),
-               "T_eq": 8.5 + 0.01 * alpha, "alpha_ck": alpha if alpha else None,
-               "lambda_Pa": 2.8846e7 * stiffness, "mu_Pa": 1.9231e7 * stiffness}
-    js = Path(h5).with_suffix(".json")
-    js.write_text(json.dumps(metrics))
+def write_biot(h5_path: str | os.PathLike, study: str = "ex61_ck0", M: int = 10,
+               tau: float = 0.1) -> tuple[Path, Path]:
+    """A Biot study (``.h5`` profiles + ``.json`` metrics): the shipped example ``study``
+    run on a coarse grid (``M`` cells, step ``tau``) and written by the stage's writers."""
+    import yaml
+
+    from flowup.biot import load_study
+    from flowup.biot.io import write_metrics, write_result
+    from flowup.biot.study import example_dir
+
+    cfg = yaml.safe_load((example_dir() / f"{study}.yaml").read_text())
+    st = load_study({**cfg, "M": M, "tau": tau})
+    res = st.run()
+    h5 = Path(h5_path)
+    prov = provenance(case="synthetic")
+    write_result(res, h5, prov, st.config)
+    js = write_metrics(res, h5.with_suffix(".json"), prov, name=st.name)
     return h5, js
 
 
@@ -219,10 +191,12 @@ def make_results_tree(
         (res / case / "fit").mkdir(parents=True, exist_ok=True)
         t.to_csv(res / case / "fit" / "table.csv", index=False)
         write_ck_fit(t, res / case / "fit" / "ck_fit.json")
-    for study, (alpha, stiff) in STUDIES.items():
-        write_biot(res / "biot" / "examples" / f"{study}.h5", alpha, stiff)
+    from flowup.biot.study import example_names
+
+    for study in example_names():
+        write_biot(res / "biot" / "examples" / f"{study}.h5", study)
     for case in cases:
-        write_biot(res / "biot" / "cases" / f"{case}.h5", 7.0, 1.0)
+        write_biot(res / "biot" / "cases" / f"{case}.h5", "ex61_ck7")
     return res
 
 
