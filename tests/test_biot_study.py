@@ -20,11 +20,13 @@ from flowup.biot import (
     simulate,
 )
 from flowup.biot.cli import main
-from flowup.biot.io import read_result, write_metrics, write_result
+from flowup.biot.io import read_metrics, read_result, write_metrics, write_result
+from flowup.biot.study import example_dir, example_names
 from flowup.fit import PermeabilityExtrapolationWarning, PermeabilityTable
 from flowup.fit.io import build_table, write_table
+from flowup.io import ArtifactError
 
-CONFIG = Path(__file__).resolve().parents[1] / "config" / "biot"
+CONFIG = example_dir()
 
 BASE = {
     "length": 1.0, "M": 20, "tau": 0.01, "t_end": 0.5, "lambda": 2.8846e7, "mu": 1.9231e7,
@@ -167,15 +169,42 @@ def test_write_result_units_and_metrics(tmp_path):
     res = st.run()
     path = write_result(res, tmp_path / "out.h5", study=st.config)
     back = read_result(path)
-    d, u = back["data"], back["units"]
-    assert u["profiles/u"] == "m" and u["profiles/p"] == "Pa" and u["profiles/eta"] == "1"
-    assert u["profiles/kappa"] == "m^2" and u["metrics/u_inf_mm"] == "mm"
-    np.testing.assert_allclose(d["profiles/t"], [0, 0.1, 0.2, 0.3, 0.4, 0.5])
-    assert d["profiles/p"].shape == (6, 20)
-    m = json.loads(back["attrs"]["metrics"])
-    assert m["p_inf_kpa"] == pytest.approx(metrics(res)["p_inf_kpa"])
-    assert json.loads(back["attrs"]["parameters"])["n_cells"] == 20
-    assert back["attrs"]["flowup_version"]
+    u = back.units
+    assert u["u"] == "m" and u["p"] == "Pa" and u["eta"] == "1" and u["kappa"] == "m^2"
+    assert u["metrics/u_inf_mm"] == "mm"
+    np.testing.assert_allclose(back.times, [0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    assert back.p.shape == (6, 20) and back.u.shape == (6, 21) and back.q.shape == (6, 21)
+    np.testing.assert_array_equal(back.p, res.p)
+    assert back.metrics["p_inf_kpa"] == pytest.approx(metrics(res)["p_inf_kpa"])
+    assert json.loads(back.attrs["parameters"])["n_cells"] == 20
+    assert back.attrs["flowup_version"]
+    assert back.index_at(0.26) == 3
+
+
+def test_metrics_round_trip_and_errors(tmp_path):
+    st = load_study(_with(output={"times": [0.2]}))
+    res = st.run()
+    path = write_metrics(res, tmp_path / "m.json", name="mine")
+    back = read_metrics(path)
+    m = metrics(res)
+    assert back.study == "mine" and back.p_inf_kpa == m["p_inf_kpa"]
+    assert back.lambda_Pa == st.params.lame_lambda and back.mu_Pa == st.params.lame_mu
+    assert np.isnan(back.alpha_ck) or back.alpha_ck == res.permeability.get("exponent")
+    data = json.loads(path.read_text())
+    del data["u_inf_mm"]
+    path.write_text(json.dumps(data))
+    with pytest.raises(ArtifactError, match=r"m.json.*u_inf_mm"):
+        read_metrics(path)
+    with pytest.raises(ArtifactError, match="nothere.h5"):
+        read_result(tmp_path / "nothere.h5")
+
+
+def test_example_names_are_the_shipped_studies():
+    names = example_names()
+    assert {"ex61_ck0", "ex61_ck5", "ex61_ck7", "ex63_soft", "ex63_stiff"} <= set(names)
+    assert names == sorted(names)
+    for name in names:
+        assert load_study(example_dir() / f"{name}.yaml").name == name
 
 
 def test_cli_json_and_output(tmp_path, capsys):

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pandas as pd
 import pytest
 
 from flowup.biot import load_study, metrics
+from flowup.biot.study import example_dir
 from flowup.report.paper import shipped_reference_dir
 
-ROOT = Path(__file__).resolve().parents[1]
-CONFIG = ROOT / "config" / "biot"
+CONFIG = example_dir()
 REF = shipped_reference_dir()
 
 

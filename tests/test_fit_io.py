@@ -127,3 +127,61 @@ def test_paper_unit_conversion():
     assert from_paper_units(kp, 2e-3, 1e-3) == pytest.approx(K_si)
     with pytest.raises(ValueError):
         to_paper_units(1.0, 0.0, 1.0)
+
+
+def test_read_fit_round_trip(tmp_path):
+    from flowup.fit.io import read_fit
+
+    df = build_table(_records())
+    fits = fit_table(df)
+    js, _ = write_fit(fits, tmp_path / "ck_fit.json", tmp_path / "ck_fit.h5",
+                      provenance(case="A"))
+    back = read_fit(js)
+    assert back.units == "m^2/(Pa s)" and back.provenance["case"] == "A"
+    assert back.fits.n_rows == fits.n_rows and back.fits.n_excluded == fits.n_excluded
+    assert back.mean.raw == fits.mean.raw and back.mean.normalized == fits.mean.normalized
+    assert back.mean.eta0 == fits.mean.eta0 and back.mean.K0 == fits.mean.K0
+    assert dict(back.fits.components) == dict(fits.components)
+    assert back.fits.reference == fits.reference
+    grid = np.linspace(0.37, 0.39, 4)
+    for a, b in zip(back.mean.raw.mean_band(grid), fits.mean.raw.mean_band(grid), strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_read_fit_errors_name_the_file(tmp_path):
+    from flowup.fit.io import read_fit
+    from flowup.io import ArtifactError
+
+    with pytest.raises(ArtifactError, match="nothere.json: fit does not exist"):
+        read_fit(tmp_path / "nothere.json")
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ArtifactError, match="bad.json"):
+        read_fit(bad)
+    bad.write_text(json.dumps({"C1": 1.0}))
+    with pytest.raises(ArtifactError, match="bad.json.*missing key"):
+        read_fit(bad)
+
+
+def test_read_fit_table_round_trip(tmp_path):
+    from flowup.fit.io import read_fit_table
+
+    df = build_table(_records())
+    csv, _ = write_table(df, tmp_path / "t.csv", tmp_path / "t.h5", provenance())
+    back = read_fit_table(csv)
+    assert list(back.columns) == list(df.columns)
+    assert back["snap"].tolist() == df["snap"].tolist()  # "00", not 0
+    assert back["converged"].tolist() == df["converged"].tolist()
+    np.testing.assert_allclose(back["K11"], df["K11"], rtol=1e-9)
+    pd.DataFrame({"porosity": [0.3]}).to_csv(tmp_path / "other.csv", index=False)
+    with pytest.raises(TableError, match="other.csv.*missing column"):
+        read_fit_table(tmp_path / "other.csv")
+    with pytest.raises(TableError, match="none.csv: table does not exist"):
+        read_fit_table(tmp_path / "none.csv")
+
+
+def test_fit_names_case_and_axes_when_axes_are_missing():
+    df = build_table(_records())
+    df[["K22", "K33"]] = np.nan
+    with pytest.raises(ValueError, match=r"case A: .*only axes x were solved"):
+        fit_table(df)

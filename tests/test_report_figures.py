@@ -5,10 +5,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from flowup.biot.io import read_result
+from flowup.biot.study import example_names
 from flowup.report import build as B
 from flowup.report import figures as F
 from flowup.report import synthetic as S
-from flowup.report.data import read_biot_profiles, read_case_table
+from flowup.report.data import read_case_table
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -122,9 +124,9 @@ def test_velocity_slice_contains_flow_axis():
     assert img[2, 3] == speed[3, 2, 1]
 
 
-def test_biot_profiles_reader_aliases(tmp_path):
-    h5, _ = S.write_biot(tmp_path / "s.h5", 5.0)
-    prof = read_biot_profiles(h5)
+def test_biot_profiles_reader(tmp_path):
+    h5, _ = S.write_biot(tmp_path / "s.h5", "ex61_ck5")
+    prof = read_result(h5)
     assert prof.u.shape[1] == prof.x_nodes.size == prof.p.shape[1] + 1
     assert abs(prof.times[prof.index_at(3.0)] - 3.0) < 1e-9
 
@@ -141,9 +143,7 @@ def test_report_rules_build_a_dag(tmp_path):
     work.mkdir()
     shutil.copy(repo / "Snakefile", work / "Snakefile")
     shutil.copytree(repo / "workflow", work / "workflow")
-    (work / "config" / "biot").mkdir(parents=True)
-    for study in S.STUDIES:
-        (work / "config" / "biot" / f"{study}.yaml").write_text("{}\n")
+    (work / "config").mkdir()
     (work / "config" / "cases.yaml").write_text(
         "profile: quick\nprofiles:\n  quick: {box_length: 4.64e-3, grid_n: 48}\n"
         "defaults:\n  dem: {loads_kpa: [100, 200, 100]}\n"
@@ -151,7 +151,7 @@ def test_report_rules_build_a_dag(tmp_path):
         "    removal: {loads_kpa: [100], porosity_targets: [0.39, 0.41]}\n"
     )
     res = work / "results"
-    for case, snaps in (("A", ("01", "02")), ("D.r", ("01r1", "01r2"))):
+    for case, snaps in (("A", ("01", "02", "03")), ("D.r", ("01r1", "01r2"))):
         removal = [(100.0, 1, 0.39), (100.0, 2, 0.41)] if case == "D.r" else ()
         t = S.table_frame(case, loads=(100, 200, 100), removal=removal)
         (res / case / "fit").mkdir(parents=True)
@@ -159,9 +159,10 @@ def test_report_rules_build_a_dag(tmp_path):
         S.write_ck_fit(t, res / case / "fit" / "ck_fit.json")
         S.write_snapshot(res / case / "dem" / f"snap_{snaps[0]}.h5", n=5)
         for snap in snaps:
-            S.write_stokes(res / case / "flow" / f"stokes_{snap}_x.h5", 6)
-    for study in S.STUDIES:
-        S.write_biot(res / "biot" / "examples" / f"{study}.h5", M=4)
+            for a, ax in enumerate("xyz"):  # the summary's declared inputs: every solve
+                S.write_stokes(res / case / "flow" / f"stokes_{snap}_{ax}.h5", 6, a)
+    for study in example_names():
+        S.write_biot(res / "biot" / "examples" / f"{study}.h5", study, M=4)
     for case in ("A", "D.r"):
         S.write_biot(res / "biot" / "cases" / f"{case}.h5", M=4)
     snakemake = Path(sys.executable).with_name("snakemake")

@@ -3,22 +3,16 @@
 import json
 
 import numpy as np
-import pandas as pd
 import pytest
 
+from flowup.biot.study import example_names
+from flowup.fit.io import TableError
+from flowup.io import ArtifactError
 from flowup.report import build as B
 from flowup.report import synthetic as S
-from flowup.report.data import (
-    KMEAN_PAPER,
-    loglog_band,
-    normalize_table,
-    read_biot_metrics,
-    read_ck_fit,
-    scan_solves,
-    to_paper,
-)
+from flowup.report.data import KMEAN_PAPER, paper_table, read_case_fit, read_solves, to_paper
 from flowup.report.paper import find_reference_dir, load_reference, shipped_reference_dir
-from flowup.report.summary import build_summary, case_comparison, fmt
+from flowup.report.summary import build_summary, case_comparison, fmt, interval
 
 
 @pytest.fixture
@@ -56,58 +50,33 @@ def test_shipped_reference(monkeypatch):
     assert len(ref.case_table("A")) == 19 and len(ref.case_table("D.r")) == 12
 
 
-def test_to_paper_units_grain_and_box():
+def test_to_paper_units_grain():
     # 1e-10 m^2/(Pa s) with mu = 1 Pa s -> 1e-6 cm^2/(Pa s), whatever the box
     assert float(to_paper(1e-10, 1.0)) == pytest.approx(1e-6)
     assert float(to_paper(1e-10, 2.0)) == pytest.approx(2e-6)
-    # box scaling: a 5 mm box rescaled to 1 cm multiplies K by 4
-    assert float(to_paper(1e-10, 1.0, 5e-3, "box")) == pytest.approx(4e-6)
-    with pytest.raises(ValueError):
-        to_paper(1.0, 1.0, None, "box")
 
 
-def test_normalize_table_columns_and_fallbacks():
-    df = pd.DataFrame({"load_kPa": [100, 200], "phase": ["L", "U"], "porosity": [0.38, 0.37],
-                       "K11": [1e-10, 2e-10], "K22": [1e-10, 2e-10], "K33": [1e-10, 2e-10],
-                       "converged": ["True", "False"]})
-    t = normalize_table(df)
-    assert t["converged"].tolist() == [True, False]
-    assert t["removal_set"].tolist() == [0, 0]
-    assert t["K11_paper"].tolist() == pytest.approx([1e-6, 2e-6])
-    assert t[KMEAN_PAPER].tolist() == pytest.approx([1e-6, 2e-6])
-    alt = pd.DataFrame({"load_kpa": [100], "branch": ["L"], "porosity": [0.38],
-                        "K11_paper_units": [9e-7], "K22_paper_units": [8e-7],
-                        "K33_paper_units": [7e-7]})
-    t = normalize_table(alt)
-    assert t.loc[0, KMEAN_PAPER] == pytest.approx(8e-7) and bool(t.loc[0, "converged"])
+def test_paper_table_columns():
+    t = paper_table(S.table_frame("A"), viscosity=2.0)
+    assert t["K11_paper"].tolist() == pytest.approx((2e4 * t["K11"]).tolist())
+    mean = t[["K11_paper", "K22_paper", "K33_paper"]].mean(axis=1)
+    assert t[KMEAN_PAPER].tolist() == pytest.approx(mean.tolist())
 
 
-def test_read_ck_fit_flat_and_nested(tmp_path):
-    flat = tmp_path / "flat.json"
-    flat.write_text(json.dumps({"C1": 3.29e-8, "alpha1": 6.14, "C2": 9.51e-11, "alpha2": 6.61,
-                                "eta0": 0.385}))
-    f = read_ck_fit(flat)
-    assert f.C1 == pytest.approx(3.29e-4) and f.C2 == pytest.approx(9.51e-7)
-    assert f.normalized.eta_scale == pytest.approx(0.385)
-    assert f.normalized(0.385) == pytest.approx(9.51e-7)
+def test_case_fit_in_paper_units_and_band(tmp_path):
     t = S.table_frame("A")
-    nested = S.write_ck_fit(t, tmp_path / "ck_fit.json")
-    g = read_ck_fit(nested)
-    assert g.raw.n == int(t["converged"].sum()) and g.raw.exponent_ci is not None
-    assert 5 < g.alpha1 < 9 and np.isfinite(g.raw.r2)
-    paper_units = tmp_path / "paper.json"
-    paper_units.write_text(json.dumps({"C1": 3.29e-4, "alpha1": 6.14, "units": "cm^2/(Pa s)"}))
-    assert read_ck_fit(paper_units).C1 == pytest.approx(3.29e-4)
-
-
-def test_loglog_band_contains_fit_and_pins_anchor():
-    eta = np.linspace(0.37, 0.39, 10)
-    k = 2.0 * eta**7 * (1 + 0.01 * np.sin(np.arange(10)))
+    path = S.write_ck_fit(t, tmp_path / "ck_fit.json")
+    f = read_case_fit(path, viscosity=1.0)
+    si = json.loads(path.read_text())
+    assert f.C1 == pytest.approx(1e4 * si["C1"]) and f.alpha1 == si["alpha1"]
+    assert f.C2 == pytest.approx(1e4 * si["C2"]) and f.raw.n == int(t["converged"].sum())
+    assert f.raw.prefactor_ci[0] == pytest.approx(1e4 * si["mean"]["raw"]["prefactor_ci"][0])
+    # the band of the fit stage: around the law, pinned at eta0 for the anchored fit
     grid = np.linspace(0.37, 0.39, 5)
-    fit, lo, hi = loglog_band(eta, k, grid)
-    assert np.all(lo < fit) and np.all(fit < hi)
-    fit, lo, hi = loglog_band(eta, k, np.array([0.38]), anchor=(0.38, 2.0 * 0.38**7))
-    assert lo[0] == pytest.approx(hi[0])
+    fit, lo, hi = f.raw.mean_band(grid)
+    assert np.all(lo < fit) and np.all(fit < hi) and fit == pytest.approx(f.raw(grid))
+    fit, lo, hi = f.normalized.mean_band(np.array([f.eta0]))
+    assert lo[0] == pytest.approx(hi[0]) == pytest.approx(f.C2)
 
 
 def test_case_comparison_ratios_and_units(paper_dir):
@@ -126,52 +95,99 @@ def test_case_comparison_ratios_and_units(paper_dir):
     assert table.rows[0][table.columns.index("K11 paper [1e-7 Pa⁻¹ s⁻¹ cm²]")] == "9.75"
 
 
+def _stokes(res, case):
+    return {(case, s, a): res / case / "flow" / f"stokes_{s}_{a}.h5"
+            for s in ("01", "05") for a in "xyz"}
+
+
 def test_summary_document(tmp_path, paper_dir):
     res = S.make_results_tree(tmp_path, cases=("A",), derived=None)
     out = B.make_summary(
-        {"A": res / "A" / "fit" / "table.csv", "B9": res / "B9" / "fit" / "table.csv"},
+        {"A": res / "A" / "fit" / "table.csv"},
         {"A": res / "A" / "fit" / "ck_fit.json"},
         res / "summary.md", res / "summary.html",
-        biot_example_paths={s: res / "biot" / "examples" / f"{s}.json" for s in S.STUDIES},
+        biot_example_paths={s: res / "biot" / "examples" / f"{s}.json"
+                            for s in example_names()},
         biot_case_paths={"A": res / "biot" / "cases" / "A.json"},
-        results_dir=res, paper=paper_dir, provenance={"config_hash": "0123abcd"},
+        stokes_paths=_stokes(res, "A"), paper=paper_dir,
+        provenance={"config_hash": "0123abcd"},
     )
     md = out[0].read_text()
     html = out[1].read_text()
     assert "| load [kPa] | branch | converged | η flowup [-] | η paper [-] |" in md
     assert "C1 paper [1e-3 Pa⁻¹ s⁻¹ cm²]" in md and "| A | " in md
     assert "‖p(·,3)‖∞ [kPa] paper" in md and "625.019" in md
+    assert "| ex63_soft_eta050 | 1.5 | 1 |" in md  # a Table-4 row, matched by lambda
     assert "(A) snapshot 01, axis y: not converged" in md
     assert "table row marked not converged" in md and "(snapshot 02)" in md
     assert "0123abcd" in md and "matplotlib" in md
-    assert "B9" in md and "table does not exist" in md  # missing inputs are listed
+    ci = json.loads((res / "A" / "fit" / "ck_fit.json").read_text())["mean"]["raw"]
+    assert interval(ci["exponent_ci"]) in md and interval(ci["exponent_ci"]).startswith("[")
     assert md.count("\n|---") == html.count("<table>")
     assert "<td>625.019</td>" in html
 
 
 def test_summary_without_reference(tmp_path):
-    t = normalize_table(S.table_frame("A"))
-    doc = build_summary({"A": t}, {"A": None}, load_reference(tmp_path / "none"))
+    t = paper_table(S.table_frame("A"))
+    doc = build_summary({"A": t}, {}, load_reference(tmp_path / "none"))
     md = doc.to_markdown()
     assert "paper reference tables not found" in md
     assert "The paper has no case of this name" in md
 
 
-def test_biot_metric_aliases_and_scan(tmp_path):
-    p = tmp_path / "m.json"
-    p.write_text(json.dumps({"metrics": {"u_max_mm": 1.0, "p_inf_kPa": 2.0}, "T_eq": 8.5}))
-    m = read_biot_metrics(p)
-    assert m["u_inf_mm"] == 1.0 and m["p_inf_kpa"] == 2.0 and m["T_eq"] == 8.5
-    assert np.isnan(m["eta_min"])
-    S.write_stokes(tmp_path / "A" / "flow" / "stokes_01_x.h5", 8, 0, converged=False)
-    (tmp_path / "A" / "flow" / "stokes_02_x.h5").write_bytes(b"broken")
-    s = scan_solves(tmp_path, ["A", "missing"])
-    assert s["converged"].tolist() == [False, False]
-    assert s["readable"].tolist() == [True, False]
+def test_read_solves(tmp_path):
+    S.write_stokes(tmp_path / "stokes_01_x.h5", 8, 0, converged=False)
+    S.write_stokes(tmp_path / "stokes_01_y.h5", 8, 1)
+    s = read_solves({("A", "01", "x"): tmp_path / "stokes_01_x.h5",
+                     ("A", "01", "y"): tmp_path / "stokes_01_y.h5"})
+    assert s["converged"].tolist() == [False, True] and s["axis"].tolist() == ["x", "y"]
+    (tmp_path / "stokes_02_x.h5").write_bytes(b"broken")
+    with pytest.raises(ArtifactError, match="stokes_02_x.h5"):
+        read_solves({("A", "02", "x"): tmp_path / "stokes_02_x.h5"})
+
+
+def _summary_inputs(res):
+    return dict(
+        table_paths={"A": res / "A" / "fit" / "table.csv"},
+        fit_paths={"A": res / "A" / "fit" / "ck_fit.json"},
+        out_md=res / "summary.md",
+        biot_example_paths={s: res / "biot" / "examples" / f"{s}.json"
+                            for s in example_names()},
+        biot_case_paths={"A": res / "biot" / "cases" / "A.json"},
+        stokes_paths=_stokes(res, "A"),
+    )
+
+
+@pytest.mark.parametrize("victim,error", [
+    ("A/fit/table.csv", TableError), ("A/fit/ck_fit.json", ArtifactError),
+    ("biot/examples/ex61_ck5.json", ArtifactError), ("biot/cases/A.json", ArtifactError),
+    ("A/flow/stokes_05_z.h5", ArtifactError)])
+@pytest.mark.parametrize("damage", ["missing", "corrupt"])
+def test_summary_fails_on_a_bad_input_naming_it(tmp_path, paper_dir, victim, error, damage):
+    res = S.make_results_tree(tmp_path, cases=("A",), derived=None)
+    target = res / victim
+    if damage == "missing":
+        target.unlink()
+    else:
+        target.write_bytes(b"\x00 not what the stage writes")
+    with pytest.raises(error, match=target.name):
+        B.make_summary(**_summary_inputs(res), paper=paper_dir)
+    assert not (res / "summary.md").exists()
+
+
+def test_summary_fails_on_a_fit_without_its_keys(tmp_path, paper_dir):
+    res = S.make_results_tree(tmp_path, cases=("A",), derived=None)
+    fit = res / "A" / "fit" / "ck_fit.json"
+    data = json.loads(fit.read_text())
+    del data["mean"]["raw"]["rmse_log"]
+    fit.write_text(json.dumps(data))
+    with pytest.raises(ArtifactError, match=r"ck_fit.json.*rmse_log"):
+        B.make_summary(**_summary_inputs(res), paper=paper_dir)
 
 
 def test_fmt():
     assert fmt(float("nan")) == "—" and fmt(None) == "—" and fmt(0.123456, 3, "f") == "0.123"
+    assert interval((-0.0111, 3.68)) == "[-0.0111, 3.68]"
 
 
 def test_summary_lists_the_richardson_estimate(tmp_path, paper_dir):
@@ -187,7 +203,7 @@ def test_summary_lists_the_richardson_estimate(tmp_path, paper_dir):
     richardson_table([entry]).to_csv(csv, index=False)
     md = B.make_summary({"A": res / "A" / "fit" / "table.csv"},
                         {"A": res / "A" / "fit" / "ck_fit.json"}, res / "summary.md",
-                        results_dir=res, paper=paper_dir,
+                        paper=paper_dir,
                         richardson_paths={"A": csv})[0].read_text()
     assert "# Discretization error of K (Richardson, two grids)" in md
     # K11: coarse 1e-10 -> 1e-6 paper units (x1e7: 10), fine 12, extrapolated 14
@@ -197,9 +213,9 @@ def test_summary_lists_the_richardson_estimate(tmp_path, paper_dir):
 def test_case_comparison_shows_the_whole_grid_porosity(paper_dir):
     from flowup.report.paper import load_reference
 
-    t = normalize_table(S.table_frame("A").assign(porosity_rule_I=lambda d: d["porosity"] + 0.02))
+    t = paper_table(S.table_frame("A").assign(porosity_rule_I=lambda d: d["porosity"] + 0.02))
     paper = load_reference(paper_dir)
     table = case_comparison(t, paper.case_table("A"))
     assert "η whole grid [-]" in table.columns and "η whole ratio" in table.columns
-    doc = build_summary({"A": t}, {"A": None}, paper).to_markdown()
+    doc = build_summary({"A": t}, {}, paper).to_markdown()
     assert "(whole grid before trimming: " in doc

@@ -38,7 +38,7 @@ def tree(tmp_path):
     t = S.table_frame("A", loads=(100, 200, 100))
     (res / "A" / "fit").mkdir(parents=True)
     t.to_csv(res / "A" / "fit" / "table.csv", index=False)
-    (res / "A" / "fit" / "ck_fit.json").write_text("{}")
+    S.write_ck_fit(t, res / "A" / "fit" / "ck_fit.json")
     # B: one snapshot, a failed level marker and an error log for the next one
     S.write_snapshot(res / "B" / "dem" / "snap_01.h5", n=10)
     (res / "B" / "dem" / "snap_02.h5.failed").write_text("LIGGGHTS exploded")
@@ -52,7 +52,7 @@ def tree(tmp_path):
     past = time.time() - 100
     os.utime(old / "snap_01.log", (past, past))
     # Biot
-    S.write_biot(res / "biot" / "examples" / "ex61_ck0.h5")
+    S.write_biot(res / "biot" / "examples" / "ex61_ck0.h5", "ex61_ck0", M=4)
     (res / "biot" / "examples").mkdir(parents=True, exist_ok=True)
     (res / "biot" / "examples" / "ex61_ck5.failed").write_text("")
     return tmp_path
@@ -90,13 +90,23 @@ def test_main_text_and_json(tree, capsys, monkeypatch):
     assert data["cases"]["A"]["solves"]["not_converged"] == 1
 
 
-def test_biot_studies_from_config_dir(tree):
-    (tree / "config" / "biot").mkdir()
-    for name in ("ex61_ck0", "mine"):
-        (tree / "config" / "biot" / f"{name}.yaml").write_text("{}\n")
+def test_biot_studies_are_the_shipped_examples(tree):
+    from flowup.biot.study import example_names
+
+    ex = tree / "results" / "biot" / "examples"
+    (ex / "mine.json").write_text("{}")
     st = status.collect(tree / "results", tree / "config" / "cases.yaml")
-    # the configured studies, plus one found in the results
-    assert st["biot_examples"] == {"ex61_ck0": "done", "mine": "pending", "ex61_ck5": "failed"}
+    # the shipped studies the workflow runs, plus one found in the results
+    assert list(st["biot_examples"]) == [*example_names(), "mine"]
+    assert st["biot_examples"]["ex61_ck0"] == "done"
+    assert st["biot_examples"]["ex61_ck5"] == "failed"
+
+
+def test_unreadable_fit_is_failed(tree):
+    (tree / "results" / "A" / "fit" / "ck_fit.json").write_text("{}")
+    a = status.collect(tree / "results", tree / "config" / "cases.yaml")["cases"]["A"]
+    assert a["fit"]["failed"] == 1 and a["fit"]["done"] == 0
+    assert any("ck_fit.json (unreadable" in f for f in a["failed"])
 
 
 def test_without_config_and_pending(tmp_path, capsys):
