@@ -20,7 +20,7 @@ import pandas as pd
 
 from flowup.biot.io import read_metrics, read_result
 from flowup.fit.carman_kozeny import CKFit
-from flowup.io import ArtifactError, read_artifact, write_atomic
+from flowup.io import ArtifactError, write_atomic
 from flowup.report import figures as F
 from flowup.report.data import read_case_fit, read_case_table, read_solves
 from flowup.report.paper import PaperReference, load_reference
@@ -211,19 +211,16 @@ def make_flow_figure(
 
 
 def make_assembly_figure(snapshot_path: PathLike, out: PathLike, case: str = "") -> list[Path]:
-    """Sections of a DEM snapshot's spheres by mid-planes."""
-    art = read_artifact(snapshot_path)
-    pos = np.asarray(art["positions"], dtype=float)
-    rad = np.asarray(art["radii"], dtype=float)
-    lo = np.asarray(art["box_lo"], dtype=float).reshape(3) if "box_lo" in art.data else pos.min(0)
-    hi = np.asarray(art["box_hi"], dtype=float).reshape(3) if "box_hi" in art.data else pos.max(0)
-    a = art.attrs
-    bits = [f"({case})" if case else "", f"{len(rad)} spheres"]
-    if "load_kpa" in a:
-        bits.append(f"{float(a['load_kpa']):g} kPa {a.get('branch', '')}".strip())
-    if "porosity" in a:
-        bits.append(f"porosity {float(a['porosity']):.4f}")
-    return _logged(F.plot_assembly(pos, rad, lo, hi, _stem(out), ", ".join(b for b in bits if b)),
+    """Sections of a DEM snapshot's spheres by mid-planes (read by
+    :func:`flowup.dem.snapshot.read_snapshot`)."""
+    from flowup.dem import snapshot as dem_snapshot
+
+    snap = dem_snapshot.read_snapshot(snapshot_path)
+    bits = [f"({case})" if case else "", f"{len(snap.radii)} spheres",
+            f"{snap.load_kpa:g} kPa {snap.attrs.get('branch', '')}".strip()]
+    return _logged(F.plot_assembly(np.asarray(snap.positions, dtype=float),
+                                   np.asarray(snap.radii, dtype=float), snap.box_lo,
+                                   snap.box_hi, _stem(out), ", ".join(b for b in bits if b)),
                    f"{case} assembly")
 
 

@@ -73,17 +73,20 @@ def write_ck_fit(table: pd.DataFrame, path: str | os.PathLike) -> Path:
 
 def write_snapshot(path: str | os.PathLike, n: int = 60, seed: int = 0, load: float = 100.0,
                    branch: str = "L", box: float = 1.0e-3) -> Path:
-    """A DEM snapshot: ``n`` random spheres in a cube of edge ``box`` (m)."""
+    """A DEM snapshot: ``n`` random spheres in a cube of edge ``box`` (m), written by the
+    DEM stage's writer (:func:`flowup.dem.snapshot.write_snapshot`)."""
+    from flowup.dem import snapshot as dem_snapshot
+
     rng = np.random.default_rng(seed)
     radii = rng.uniform(0.06, 0.12, n) * box
     pos = rng.uniform(0.1 * box, 0.9 * box, (n, 3))
-    return write_artifact(
-        path,
-        {"positions": (pos, "m"), "radii": (radii, "m"), "box_lo": (np.zeros(3), "m"),
-         "box_hi": (np.full(3, box), "m")},
-        attrs={"load_kpa": load, "branch": branch, "porosity": 0.38},
-        provenance_attrs=provenance(case="synthetic"),
-    )
+    snap = dem_snapshot.Snapshot(
+        ids=np.arange(1, n + 1), positions=pos, radii=radii,
+        wall_positions=np.array([0.0, box] * 3), wall_stress=np.full(6, load * 1e3),
+        target_stress=load * 1e3, load_kpa=load, kinetic_energy=0.0,
+        unbalanced_force_ratio=0.0, steps=0, step=0, level=0, attrs={"branch": branch})
+    dem_snapshot.write_snapshot(path, snap, provenance(case="synthetic"))
+    return Path(path)
 
 
 def solid_of(n: int = 12, seed: int = 0) -> np.ndarray:
