@@ -366,6 +366,11 @@ def _ck_panel(
     _legend(ax, loc="upper left")
 
 
+def _power_law(prefactor: float, exponent: float, eta_scale: float = 1.0) -> Any:
+    """``eta -> prefactor (eta / eta_scale)^exponent`` (the paper's Table-2 laws)."""
+    return lambda eta: prefactor * (np.asarray(eta, dtype=float) / eta_scale) ** exponent
+
+
 def _band(law: PowerLawFit, grid: np.ndarray) -> tuple[np.ndarray, ...] | None:
     """The fit stage's band of the mean, scaled like the plotted K (None without dof)."""
     if law.dof < 1:
@@ -420,14 +425,8 @@ def plot_ck_fit(
     grid = np.linspace(lo - pad, hi + pad, 200)
     fig, axes = _new(ncols=2, size=(5.0, 3.9))
     pf = dict(paper_fit) if paper_fit else None
-    paper_raw = paper_norm = None
-    if pf:
-        def paper_raw(e: np.ndarray, c: float = pf["C1"], a: float = pf["alpha1"]) -> Any:
-            return c * e**a
-
-        def paper_norm(e: np.ndarray, c: float = pf["C2"], a: float = pf["alpha2"],
-                       e0: float = pf["eta0"]) -> Any:
-            return c * (e / e0) ** a
+    paper_raw = _power_law(pf["C1"], pf["alpha1"]) if pf else None
+    paper_norm = _power_law(pf["C2"], pf["alpha2"], pf["eta0"]) if pf else None
     raw = fit.raw
     band_raw = _band(raw, grid)
     r2 = f", $R^2$ = {raw.r2:.3f}" if np.isfinite(raw.r2) else ""
