@@ -67,6 +67,54 @@ def dem_snapshot(case, snap):
     return f"{RESULTS}/{case}/dem/snap_{snap}.h5"
 
 
+# One chain of rules (pore.smk, flow.smk, upscale.smk) serves every pore -> flow -> upscale
+# chain; the wildcard `chain` is its path prefix under results/{case}/:
+#   ""                            the main chain
+#   "richardson/n{grid}/"         the fine grid of the Richardson study (richardson.smk)
+#   "comparison/{conv}/n{grid}/"  one convention of the comparison study (comparison.smk);
+#                                 its rule-I grid (no convention changes the voxels) is under
+#                                 "comparison/n{grid}/", unless another chain has that grid.
+# Only the resolved config differs between chains (chain_cfg): the scripts are the same.
+CONVENTION_NAMES = "|".join(re.escape(c) for c in fcfg.CONVENTIONS)
+CHAINS = rf"(richardson/n\d+/|comparison/({CONVENTION_NAMES})/n\d+/)?"
+SOLID_CHAINS = r"(richardson/n\d+/|comparison/n\d+/)?"
+
+
+def chain_cfg(w):
+    """Resolved config of the case w.case in the chain w.chain: the case itself, the case
+    on the grid n{grid}, or under the conventions {conv} on that grid."""
+    cfg = CASES[w.case]
+    if not w.chain:
+        return cfg
+    *kind, grid = w.chain.rstrip("/").split("/")
+    if len(kind) == 2:  # comparison/{conv}/n{grid}/
+        return fcfg.with_conventions(cfg, kind[1], int(grid[1:]))
+    return dict(cfg, pore=dict(cfg["pore"], grid_n=int(grid[1:])))
+
+
+def chain_file(w, path):
+    """A file of the chain of job w: results/{case}/{chain}{path}."""
+    return f"{RESULTS}/{w.case}/{w.chain}{path}"
+
+
+def _richardson_has(case, grid, snap):
+    rich = CASES[case]["richardson"]
+    return snap in rich["snapshots"] and int(grid) == fcfg.richardson_grid_n(CASES[case])
+
+
+def chain_solid(w):
+    """Rule-I grid a chain's flow domains come from. A comparison chain takes the grid of
+    the main or the Richardson chain when that has the same grid_n (made once)."""
+    if not w.chain.startswith("comparison/"):
+        return chain_file(w, f"pore/solid_{w.snap}.h5")
+    case, grid, snap = w.case, chain_cfg(w)["pore"]["grid_n"], w.snap
+    if grid == CASES[case]["pore"]["grid_n"]:
+        return f"{RESULTS}/{case}/pore/solid_{snap}.h5"
+    if _richardson_has(case, grid, snap):
+        return f"{RESULTS}/{case}/richardson/n{grid}/pore/solid_{snap}.h5"
+    return f"{RESULTS}/{case}/comparison/n{grid}/pore/solid_{snap}.h5"
+
+
 def all_targets():
     targets = []
     for case in CASES:

@@ -5,12 +5,12 @@
 from flowup.flow import estimate_memory_bytes
 
 
-def stokes_mem_mb(w, grid_n=None):
+def stokes_mem_mb(w):
     """Scheduler reservation: the solver's memory model for a padded N^3 domain with a
     generous fluid fraction (0.6; unknowns ~ 4 per fluid cell), capped by mem_limit_mb
     (the solver itself fails early above mem_limit_mb, with its exact estimate)."""
-    pore, flow = case_cfg(w.case, "pore"), case_cfg(w.case, "flow")
-    n = pore["grid_n"] if grid_n is None else int(grid_n)
+    pore, flow = chain_cfg(w)["pore"], chain_cfg(w)["flow"]
+    n = int(pore["grid_n"])
     cells = int(n**3 * (1 + pore["pad"]))
     est = estimate_memory_bytes(n_unknowns=int(4 * 0.6 * cells), n_cells=cells) / 2**20
     return int(min(flow["mem_limit_mb"], 400 + est))
@@ -24,10 +24,10 @@ def stokes_inputs(w, fluid):
     return out
 
 
-def flow_params(case):
+def flow_params(w):
     """The flow section a solve depends on; keep_fields only decides which outputs are
     kept, so it is left out (changing it reruns no solve)."""
-    return {k: v for k, v in case_cfg(case, "flow").items() if k != "keep_fields"}
+    return {k: v for k, v in chain_cfg(w)["flow"].items() if k != "keep_fields"}
 
 
 # Scheduling order of the solves: the ready solve of the earliest (case, snapshot) runs
@@ -42,33 +42,32 @@ def stokes_priority(w):
     return len(SOLVE_ORDER) - SOLVE_ORDER.get((w.case, w.snap), len(SOLVE_ORDER))
 
 
-def stokes_fields(case, snap, axis, root=None):
-    """The full-field temp() file of a solve (the upscaling's input)."""
-    return f"{root or RESULTS + '/' + case}/flow/tmp/fields_{snap}_{axis}.h5"
-
-
+# Serves every chain (common.smk, `chain`); the full fields of the main chain's snapshots
+# in flow.keep_fields are kept by flow_keep_fields.
 rule flow_stokes:
     input:
-        unpack(lambda w: stokes_inputs(w, f"{RESULTS}/{w.case}/pore/fluid_{w.snap}_{w.axis}.h5")),
+        unpack(lambda w: stokes_inputs(w, chain_file(w, f"pore/fluid_{w.snap}_{w.axis}.h5"))),
     output:
-        summary=f"{RESULTS}/{{case}}/flow/stokes_{{snap}}_{{axis}}.h5",
-        fields=temp(f"{RESULTS}/{{case}}/flow/tmp/fields_{{snap}}_{{axis}}.h5"),
+        summary=f"{RESULTS}/{{case}}/{{chain}}flow/stokes_{{snap}}_{{axis}}.h5",
+        fields=temp(f"{RESULTS}/{{case}}/{{chain}}flow/tmp/fields_{{snap}}_{{axis}}.h5"),
+    wildcard_constraints:
+        chain=CHAINS,
     priority: stokes_priority
     params:
-        flow=lambda w: flow_params(w.case),
+        flow=flow_params,
         version=VERSION,
         stage="flow",
     resources:
         mem_mb=stokes_mem_mb,
     log:
-        f"{LOGS}/flow/{{case}}/stokes_{{snap}}_{{axis}}.log",
+        f"{LOGS}/flow/{{case}}/{{chain}}stokes_{{snap}}_{{axis}}.log",
     script:
         "../scripts/flow_stokes.py"
 
 
 rule flow_keep_fields:
     input:
-        lambda w: stokes_fields(w.case, w.snap, w.axis),
+        f"{RESULTS}/{{case}}/flow/tmp/fields_{{snap}}_{{axis}}.h5",
     output:
         f"{RESULTS}/{{case}}/flow/fields_{{snap}}_{{axis}}.h5",
     # run as soon as its solve is done, so that the temp() file goes early

@@ -2,34 +2,38 @@
 # side and keep only fluid face-connected to the inlet (flowup.pore, docs/pore.md).
 
 
-def pore_cells(w, grid_n=None):
+def pore_cells(w):
     """Cells of the rule-I grid (N^3 bounds it: the longest box edge gets N cells)."""
-    return int(case_cfg(w.case, "pore")["grid_n"] if grid_n is None else grid_n) ** 3
+    return int(chain_cfg(w)["pore"]["grid_n"]) ** 3
 
 
-def voxelize_mem_mb(w, grid_n=None):
+def voxelize_mem_mb(w):
     # bool grid + int32 stamping temporaries, plus the interpreter
-    return 400 + 6 * pore_cells(w, grid_n) // 10**6
+    return 400 + 6 * pore_cells(w) // 10**6
 
 
-def geometry_mem_mb(w, grid_n=None):
+def geometry_mem_mb(w):
     # bool copies + int32 labels (ndimage.label) per cell, plus the interpreter
-    return 400 + 16 * pore_cells(w, grid_n) // 10**6
+    return 400 + 16 * pore_cells(w) // 10**6
 
 
+# Both rules serve every chain (common.smk, `chain`): the main one, the Richardson grid
+# and the conventions comparison.
 rule pore_voxelize:
     input:
         lambda w: dem_snapshot(w.case, w.snap),
     output:
-        f"{RESULTS}/{{case}}/pore/solid_{{snap}}.h5",
+        f"{RESULTS}/{{case}}/{{chain}}pore/solid_{{snap}}.h5",
+    wildcard_constraints:
+        chain=SOLID_CHAINS,
     params:
-        pore=lambda w: case_cfg(w.case, "pore"),
+        pore=lambda w: chain_cfg(w)["pore"],
         version=VERSION,
         stage="pore",
     resources:
         mem_mb=voxelize_mem_mb,
     log:
-        f"{LOGS}/pore/{{case}}/solid_{{snap}}.log",
+        f"{LOGS}/pore/{{case}}/{{chain}}solid_{{snap}}.log",
     script:
         "../scripts/pore_voxelize.py"
 
@@ -39,16 +43,18 @@ rule pore_geometry:
     # per axis): the domains share the grid read, and 1000-job runs pay less per-job
     # start-up. All three are made even if a case solves fewer axes (cheap next to a solve).
     input:
-        rules.pore_voxelize.output,
+        chain_solid,
     output:
-        **{a: f"{RESULTS}/{{case}}/pore/fluid_{{snap}}_{a}.h5" for a in AXES},
+        **{a: f"{RESULTS}/{{case}}/{{chain}}pore/fluid_{{snap}}_{a}.h5" for a in AXES},
+    wildcard_constraints:
+        chain=CHAINS,
     params:
-        pore=lambda w: case_cfg(w.case, "pore"),
+        pore=lambda w: chain_cfg(w)["pore"],
         version=VERSION,
         stage="pore",
     resources:
         mem_mb=geometry_mem_mb,
     log:
-        f"{LOGS}/pore/{{case}}/fluid_{{snap}}.log",
+        f"{LOGS}/pore/{{case}}/{{chain}}fluid_{{snap}}.log",
     script:
         "../scripts/pore_geometry.py"
