@@ -9,8 +9,9 @@ from flowup.biot import load_study
 from flowup.biot.io import write_metrics, write_result
 from flowup.biot.study import case_study
 from flowup.io import provenance
+from flowup.workflow_log import script_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
+script_log(snakemake)
 case = snakemake.wildcards.case
 with open(snakemake.input.study) as fh:
     base = yaml.safe_load(fh)

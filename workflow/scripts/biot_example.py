@@ -5,8 +5,9 @@ import logging
 from flowup.biot import load_study
 from flowup.biot.io import write_metrics, write_result
 from flowup.io import provenance
+from flowup.workflow_log import script_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
+script_log(snakemake)
 study = load_study(snakemake.input.study)
 result = study.run()
 prov = provenance(wildcards=dict(snakemake.wildcards), config=study.config)

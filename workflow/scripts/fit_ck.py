@@ -5,8 +5,9 @@ import logging
 from flowup.fit import fit_table, reference_state
 from flowup.fit.io import read_table, write_fit
 from flowup.io import provenance
+from flowup.workflow_log import script_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
+script_log(snakemake)
 cfg = snakemake.params.fit
 table = read_table(snakemake.input.table)
 # eta0: the loading-branch snapshot at eta0_load_kpa of the case itself, or of its parent.

@@ -4,8 +4,9 @@ import logging
 
 from flowup.fit.io import build_table, record_from_conductivity, write_table
 from flowup.io import provenance
+from flowup.workflow_log import script_log
 
-logging.basicConfig(filename=snakemake.log[0], level=logging.INFO, format="%(asctime)s %(message)s")
+script_log(snakemake)
 case = snakemake.wildcards.case
 # Derived cases also list their parent's snapshots (removal_set 0) as the reference rows.
 records = [record_from_conductivity(p, case=case) for p in snakemake.input.parent]

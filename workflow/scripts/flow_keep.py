@@ -2,22 +2,13 @@
 ``flow.keep_fields`` (thin adapter): a hard link to the temp() file flow_stokes wrote (no
 second copy on disk; a copy where links are impossible), plus its ParaView sidecar."""
 
-import logging
-
 from flowup.flow.io import keep_fields
 from flowup.viz import write_stage_viewables
+from flowup.workflow_log import script_log
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-logging.basicConfig(
-    filename=sm.log[0], filemode="w", level=logging.INFO, force=True,
-    format="%(asctime)s %(levelname)s %(message)s",
-)
-log = logging.getLogger("flow_keep_fields")
-try:
-    how = keep_fields(sm.input[0], sm.output[0])
-    log.info("kept %s as %s (%s)", sm.input[0], sm.output[0], how)
-    for xdmf in write_stage_viewables(sm.config, "flow", sm.output):
-        log.info("ParaView: %s", xdmf)
-except Exception:
-    log.exception("flow_keep_fields failed for %s", sm.input[0])
-    raise
+log = script_log(sm)
+how = keep_fields(sm.input[0], sm.output[0])
+log.info("kept %s as %s (%s)", sm.input[0], sm.output[0], how)
+for xdmf in write_stage_viewables(sm.config, "flow", sm.output):
+    log.info("ParaView: %s", xdmf)

@@ -17,53 +17,46 @@ from flowup.flow.subvoxel import domain_surface
 from flowup.flow.summary import summarize
 from flowup.io import provenance
 from flowup.pore.io import read_fluid, read_snapshot
+from flowup.workflow_log import script_log
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-logging.basicConfig(
-    filename=sm.log[0], filemode="w", level=logging.INFO, force=True,
-    format="%(asctime)s %(levelname)s %(message)s",
-)
-log = logging.getLogger("flow_stokes")
+log = script_log(sm)
 cfg = dict(sm.params.flow)
-try:
-    dom = read_fluid(sm.input.fluid)
-    surface = None
-    if cfg["boundary"] == "subvoxel":
-        snap = read_snapshot(sm.input.snapshot)
-        surface = domain_surface(snap.positions, snap.radii, dom.origin, dom.voxel_size,
-                                 dom.fluid.shape, axis=dom.axis, pad_cells=dom.pad_cells)
-        log.info("subvoxel boundary: %d spheres of %s", snap.radii.size, sm.input.snapshot)
-    # fail-early threshold of the solver (its own estimate); resources.mem_mb is only the
-    # scheduler's reservation, from a cruder model
-    mem_limit = int(cfg["mem_limit_mb"])
-    log.info("%s: domain %s, axis %s, voxel_size %.6g m, porosity (connected) %.6f, "
-             "mem limit %d MB", sm.input.fluid, dom.fluid.shape, sm.wildcards.axis,
-             dom.voxel_size, dom.porosity.get("connected", float("nan")), mem_limit)
-    result = solve_stokes(
-        dom.fluid, dom.axis, voxel_size=dom.voxel_size, viscosity=cfg["viscosity"],
-        inflow_velocity=cfg["inflow_velocity"], tol=cfg["tolerance"],
-        mem_limit_mb=mem_limit, log=log.info, surface=surface, wall_treatment=cfg["wall"],
-    )
-    level = logging.INFO if result.converged else logging.WARNING
-    log.log(level, "converged=%s residual=%.3e iterations=%d in %.1f s (%s, %d unknowns)",
-            result.converged, result.residual, result.iterations, result.seconds,
-            result.method, result.n_unknowns)
-    extra = {k: dom.attrs[k] for k in ("load_kpa", "branch", "removal_set", "grid_n")
-             if k in dom.attrs}
-    # corner of the domain in the DEM frame (m), so the ParaView sidecar overlays the
-    # rule-I grid and the particles
-    extra.update(origin=[float(v) for v in dom.origin], pad_cells=dom.pad_cells,
-                 wall=cfg["wall"], cleanup=dom.attrs.get("cleanup", "none"),
-                 trim_cells=dom.trim_cells,
-                 porosity_trimmed=dom.porosity.get("trimmed", float("nan")),
-                 porosity_connected=dom.porosity.get("connected_sample", float("nan")),
-                 boundary=cfg["boundary"])
-    prov = provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg)
-    write_stokes(result, sm.output.fields, provenance_attrs=prov, extra_attrs=extra)
-    log.info("wrote %s", sm.output.fields)
-    write_stokes_summary(summarize(result), result, sm.output.summary, provenance_attrs=prov,
-                         extra_attrs=extra)
-    log.info("wrote %s", sm.output.summary)
-except Exception:
-    log.exception("flow_stokes failed for %s", sm.input.fluid)
-    raise
+dom = read_fluid(sm.input.fluid)
+surface = None
+if cfg["boundary"] == "subvoxel":
+    snap = read_snapshot(sm.input.snapshot)
+    surface = domain_surface(snap.positions, snap.radii, dom.origin, dom.voxel_size,
+                             dom.fluid.shape, axis=dom.axis, pad_cells=dom.pad_cells)
+    log.info("subvoxel boundary: %d spheres of %s", snap.radii.size, sm.input.snapshot)
+# fail-early threshold of the solver (its own estimate); resources.mem_mb is only the
+# scheduler's reservation, from a cruder model
+mem_limit = int(cfg["mem_limit_mb"])
+log.info("%s: domain %s, axis %s, voxel_size %.6g m, porosity (connected) %.6f, "
+         "mem limit %d MB", sm.input.fluid, dom.fluid.shape, sm.wildcards.axis,
+         dom.voxel_size, dom.porosity.get("connected", float("nan")), mem_limit)
+result = solve_stokes(
+    dom.fluid, dom.axis, voxel_size=dom.voxel_size, viscosity=cfg["viscosity"],
+    inflow_velocity=cfg["inflow_velocity"], tol=cfg["tolerance"],
+    mem_limit_mb=mem_limit, log=log.info, surface=surface, wall_treatment=cfg["wall"],
+)
+level = logging.INFO if result.converged else logging.WARNING
+log.log(level, "converged=%s residual=%.3e iterations=%d in %.1f s (%s, %d unknowns)",
+        result.converged, result.residual, result.iterations, result.seconds,
+        result.method, result.n_unknowns)
+extra = {k: dom.attrs[k] for k in ("load_kpa", "branch", "removal_set", "grid_n")
+         if k in dom.attrs}
+# corner of the domain in the DEM frame (m), so the ParaView sidecar overlays the
+# rule-I grid and the particles
+extra.update(origin=[float(v) for v in dom.origin], pad_cells=dom.pad_cells,
+             wall=cfg["wall"], cleanup=dom.attrs.get("cleanup", "none"),
+             trim_cells=dom.trim_cells,
+             porosity_trimmed=dom.porosity.get("trimmed", float("nan")),
+             porosity_connected=dom.porosity.get("connected_sample", float("nan")),
+             boundary=cfg["boundary"])
+prov = provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg)
+write_stokes(result, sm.output.fields, provenance_attrs=prov, extra_attrs=extra)
+log.info("wrote %s", sm.output.fields)
+write_stokes_summary(summarize(result), result, sm.output.summary, provenance_attrs=prov,
+                     extra_attrs=extra)
+log.info("wrote %s", sm.output.summary)

@@ -1,42 +1,34 @@
 """Rule pore_voxelize: DEM snapshot -> rule-I solid grid (thin adapter, see flowup.pore)."""
 
-import logging
 import time
 
 from flowup.io import provenance
 from flowup.pore import voxel_grid, voxelize
 from flowup.pore.io import read_snapshot, write_solid
 from flowup.viz import write_stage_viewables
+from flowup.workflow_log import script_log
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-logging.basicConfig(
-    filename=sm.log[0], filemode="w", level=logging.INFO, force=True,
-    format="%(asctime)s %(levelname)s %(message)s",
-)
-log = logging.getLogger("pore_voxelize")
+log = script_log(sm)
 cfg = dict(sm.params.pore)
-try:
-    snap = read_snapshot(sm.input[0])
-    anchor = cfg["grid_anchor"]
-    grid = voxel_grid(snap.box_lo, snap.box_hi, cfg["grid_n"], anchor=anchor)
-    log.info("%s: %d spheres, box %s .. %s m", sm.input[0], snap.radii.size,
-             snap.box_lo.tolist(), snap.box_hi.tolist())
-    log.info("grid %s cells, voxel_size %.6g m, origin %s m, anchor %s, seam %s, slip %s m",
-             grid.shape, grid.voxel_size, list(grid.origin), anchor, list(grid.seam),
-             list(grid.slip))
-    t0 = time.perf_counter()
-    solid = voxelize(snap.positions, snap.radii, grid)
-    por = 1.0 - solid.mean()
-    log.info("rule I: porosity %.6f (DEM snapshot: %s) in %.2f s", por,
-             snap.attrs.get("porosity", "n/a"), time.perf_counter() - t0)
-    write_solid(
-        sm.output[0], solid, grid, snap, cfg["grid_n"],
-        provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg),
-        anchor=anchor,
-    )
-    log.info("wrote %s", sm.output[0])
-    for xdmf in write_stage_viewables(sm.config, "pore", sm.output):
-        log.info("ParaView: %s", xdmf)
-except Exception:
-    log.exception("pore_voxelize failed for %s", sm.input[0])
-    raise
+snap = read_snapshot(sm.input[0])
+anchor = cfg["grid_anchor"]
+grid = voxel_grid(snap.box_lo, snap.box_hi, cfg["grid_n"], anchor=anchor)
+log.info("%s: %d spheres, box %s .. %s m", sm.input[0], snap.radii.size,
+         snap.box_lo.tolist(), snap.box_hi.tolist())
+log.info("grid %s cells, voxel_size %.6g m, origin %s m, anchor %s, seam %s, slip %s m",
+         grid.shape, grid.voxel_size, list(grid.origin), anchor, list(grid.seam),
+         list(grid.slip))
+t0 = time.perf_counter()
+solid = voxelize(snap.positions, snap.radii, grid)
+por = 1.0 - solid.mean()
+log.info("rule I: porosity %.6f (DEM snapshot: %s) in %.2f s", por,
+         snap.attrs.get("porosity", "n/a"), time.perf_counter() - t0)
+write_solid(
+    sm.output[0], solid, grid, snap, cfg["grid_n"],
+    provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg),
+    anchor=anchor,
+)
+log.info("wrote %s", sm.output[0])
+for xdmf in write_stage_viewables(sm.config, "pore", sm.output):
+    log.info("ParaView: %s", xdmf)

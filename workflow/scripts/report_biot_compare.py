@@ -1,8 +1,9 @@
 """Snakemake adapter: several Biot studies at one time (paper Fig. 17, Table 4 variants)."""
 
-from flowup.report.build import make_biot_comparison, script_logging
+from flowup.report.build import make_biot_comparison
+from flowup.workflow_log import script_log
 
-log = script_logging(snakemake.log[0])
+script_log(snakemake)
 make_biot_comparison(
     dict(snakemake.input.items()),
     snakemake.output.png,

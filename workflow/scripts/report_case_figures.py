@@ -1,8 +1,9 @@
 """Snakemake adapter: load-porosity, load-K, porosity-K of one case."""
 
-from flowup.report.build import make_case_figures, script_logging
+from flowup.report.build import make_case_figures
+from flowup.workflow_log import script_log
 
-log = script_logging(snakemake.log[0])
+log = script_log(snakemake)
 case = snakemake.wildcards.case
 make_case_figures(
     snakemake.input.table,

@@ -1,8 +1,9 @@
 """Snakemake adapter: Carman-Kozeny fits with data and 95 % band (paper Fig. 15)."""
 
-from flowup.report.build import make_ck_figure, script_logging
+from flowup.report.build import make_ck_figure
+from flowup.workflow_log import script_log
 
-log = script_logging(snakemake.log[0])
+script_log(snakemake)
 parent = list(snakemake.input.parent_table)
 make_ck_figure(
     snakemake.input.table,

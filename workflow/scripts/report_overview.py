@@ -1,8 +1,9 @@
 """Snakemake adapter: all cases on one figure (paper Fig. 7)."""
 
-from flowup.report.build import make_overview, script_logging
+from flowup.report.build import make_overview
+from flowup.workflow_log import script_log
 
-log = script_logging(snakemake.log[0])
+script_log(snakemake)
 cases = list(snakemake.params.cases)
 make_overview(
     dict(zip(cases, snakemake.input.tables, strict=True)),

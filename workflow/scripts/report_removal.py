@@ -1,8 +1,9 @@
 """Snakemake adapter: sphere-removal sets of a derived case (paper Fig. 12)."""
 
-from flowup.report.build import make_removal_figure, script_logging
+from flowup.report.build import make_removal_figure
+from flowup.workflow_log import script_log
 
-log = script_logging(snakemake.log[0])
+script_log(snakemake)
 make_removal_figure(
     snakemake.input.table,
     snakemake.input.parent_table,

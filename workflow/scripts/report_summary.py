@@ -2,9 +2,10 @@
 
 from pathlib import Path
 
-from flowup.report.build import make_summary, script_logging
+from flowup.report.build import make_summary
+from flowup.workflow_log import script_log
 
-log = script_logging(snakemake.log[0])
+script_log(snakemake)
 cases = list(snakemake.params.cases)
 p = snakemake.params
 make_summary(

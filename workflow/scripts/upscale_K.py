@@ -12,13 +12,10 @@ from flowup.pore.io import read_fluid
 from flowup.upscale import SolveFields
 from flowup.upscale.hybge import upscale_with
 from flowup.upscale.io import SolveInfo, write_conductivity
+from flowup.workflow_log import script_log
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-logging.basicConfig(
-    filename=sm.log[0], filemode="w", level=logging.INFO, force=True,
-    format="%(asctime)s %(levelname)s %(message)s",
-)
-log = logging.getLogger("upscale_K")
+log = script_log(sm)
 cfg = dict(sm.params.upscale)
 grid_n = int(sm.params.pore["grid_n"])
 info: dict[int, SolveInfo] = {}
@@ -51,30 +48,26 @@ def solves():
                           float(res.voxel_size), dom.pad_cells)
 
 
-try:
-    up = upscale_with(cfg["formula"], solves(), inset=cfg["inset"])
-    box_length = grid_n * up.voxel_size  # longest edge of the voxel grid (docs/upscale.md)
-    log.info("inset box %s of sample %s", [(s.start, s.stop) for s in up.inset_box],
-             up.sample_shape)
-    log.info("conventions %s (upscale.formula %s)", sm.params.conventions, cfg["formula"])
-    log.info("K_diag [m^2/(Pa s)] = %s", up.K_diag.tolist())
-    log.info("K [m^2/(Pa s)] = %s", up.K.tolist())
-    log.info("porosity (trimmed sample, rule I) %.6f, box_length %.6g m", meta["porosity"],
-             box_length)
-    if not all(s.converged for s in info.values()):
-        log.warning("not all solves converged: %s",
-                    {a: s.converged for a, s in info.items()})
-    write_conductivity(
-        sm.output[0], up, info, porosity=meta["porosity"], viscosity=meta["viscosity"],
-        box_length=box_length, inset=cfg["inset"], snapshot=dict(sm.params.snapshot),
-        porosity_rule_I=meta["porosity_rule_I"], formula=cfg["formula"],
-        conventions=sm.params.conventions,
-        provenance_attrs=provenance(
-            case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()),
-            config={"upscale": cfg, "pore": dict(sm.params.pore)},
-        ),
-    )
-    log.info("wrote %s", sm.output[0])
-except Exception:
-    log.exception("upscale_K failed for %s", list(sm.input))
-    raise
+up = upscale_with(cfg["formula"], solves(), inset=cfg["inset"])
+box_length = grid_n * up.voxel_size  # longest edge of the voxel grid (docs/upscale.md)
+log.info("inset box %s of sample %s", [(s.start, s.stop) for s in up.inset_box],
+         up.sample_shape)
+log.info("conventions %s (upscale.formula %s)", sm.params.conventions, cfg["formula"])
+log.info("K_diag [m^2/(Pa s)] = %s", up.K_diag.tolist())
+log.info("K [m^2/(Pa s)] = %s", up.K.tolist())
+log.info("porosity (trimmed sample, rule I) %.6f, box_length %.6g m", meta["porosity"],
+         box_length)
+if not all(s.converged for s in info.values()):
+    log.warning("not all solves converged: %s",
+                {a: s.converged for a, s in info.items()})
+write_conductivity(
+    sm.output[0], up, info, porosity=meta["porosity"], viscosity=meta["viscosity"],
+    box_length=box_length, inset=cfg["inset"], snapshot=dict(sm.params.snapshot),
+    porosity_rule_I=meta["porosity_rule_I"], formula=cfg["formula"],
+    conventions=sm.params.conventions,
+    provenance_attrs=provenance(
+        case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()),
+        config={"upscale": cfg, "pore": dict(sm.params.pore)},
+    ),
+)
+log.info("wrote %s", sm.output[0])

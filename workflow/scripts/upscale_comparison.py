@@ -1,26 +1,17 @@
 """Rule comparison_table: K of the same snapshots under several conventions -> one table
 with the factor between them (thin adapter, flowup.upscale.io.write_comparison)."""
 
-import logging
-
 from flowup.io import provenance
 from flowup.upscale.io import read_conductivity, write_comparison
+from flowup.workflow_log import script_log
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
-logging.basicConfig(
-    filename=sm.log[0], filemode="w", level=logging.INFO, force=True,
-    format="%(asctime)s %(levelname)s %(message)s",
-)
-log = logging.getLogger("upscale_comparison")
+log = script_log(sm)
 cfg = dict(sm.params.comparison)
-try:
-    table = write_comparison(
-        sm.output.h5, sm.output.csv, [read_conductivity(p) for p in sm.input],
-        provenance_attrs=provenance(case=sm.wildcards.case,
-                                    wildcards=dict(sm.wildcards.items()), config=cfg),
-    )
-    log.info("\n%s", table.to_string())
-    log.info("wrote %s and %s", sm.output.h5, sm.output.csv)
-except Exception:
-    log.exception("comparison_table failed for %s", list(sm.input))
-    raise
+table = write_comparison(
+    sm.output.h5, sm.output.csv, [read_conductivity(p) for p in sm.input],
+    provenance_attrs=provenance(case=sm.wildcards.case,
+                                wildcards=dict(sm.wildcards.items()), config=cfg),
+)
+log.info("\n%s", table.to_string())
+log.info("wrote %s and %s", sm.output.h5, sm.output.csv)
