@@ -36,7 +36,9 @@ def run(tmp_path_factory):
     work = tmp_path_factory.mktemp("wf")
     cfg = tiny_config(loads=(100, 200, 100), grid_n=20, box_length=2.0e-3,
                       axes=("x", "y", "z"))
-    cfg["cases"] = {"A": {"flow": {"axes": ["x", "y", "z"]}},
+    # A also runs the conventions comparison on a grid of its own (16^3: its own rule-I grid)
+    cfg["cases"] = {"A": {"flow": {"axes": ["x", "y", "z"]},
+                          "comparison": {"snapshots": ["01"], "grid_n": 16}},
                     "N": {"base": "A", "flow": {"tolerance": 1e-30, "axes": ["x"]}},
                     "S": {"base": "A", "flow": {"boundary": "subvoxel", "axes": ["x"]}}}
     copy_workflow(work, cfg)
@@ -44,7 +46,7 @@ def run(tmp_path_factory):
         (work / "results" / case / "dem").mkdir(parents=True)
         _snapshot(work / "results" / case / "dem" / "snap_01.h5", 1, 100, "L")
     snakemake(work, "results/A/upscale/K_01.h5", "results/N/upscale/K_01.h5",
-              "results/S/upscale/K_01.h5")
+              "results/S/upscale/K_01.h5", "results/A/comparison/table.csv")
     return work
 
 
@@ -56,7 +58,7 @@ def test_chain_produces_K_with_provenance(run):
     assert art["converged"].all() and art["solved"].all()
     assert art.attrs["load_kpa"] == 100.0 and art.attrs["branch"] == "L"
     assert art.attrs["snap"] == "01" and art.attrs["axes"] == "xyz"
-    assert json.loads(art.attrs["wildcards"]) == {"case": "A", "snap": "01"}
+    assert json.loads(art.attrs["wildcards"]) == {"case": "A", "chain": "", "snap": "01"}
     fluid = read_artifact(run / "results/A/pore/fluid_01_x.h5")
     assert float(art["porosity"]) == pytest.approx(float(fluid["porosity/trimmed"]))
     assert float(art["porosity_rule_I"]) == pytest.approx(float(fluid["porosity/rule_I"]))
@@ -96,3 +98,45 @@ def test_subvoxel_boundary_reads_the_snapshot_spheres(run):
     ka = float(read_artifact(run / "results/A/upscale/K_01.h5")["K_diag"][0])
     assert ks > 0 and ks != pytest.approx(ka, rel=1e-3)
     assert ks == pytest.approx(ka, rel=0.5)
+
+
+def test_comparison_chain_runs_through_the_main_rules(run):
+    """The comparison of A on 16^3: one rule-I grid (a convention changes no voxel), then per
+    convention its own domains, solves and K, all by the rules of the main chain with the
+    path prefix comparison/{conv}/n16/ and that convention's stage keys."""
+    comp = run / "results/A/comparison"
+    solid = read_artifact(comp / "n16/pore/solid_01.h5")
+    assert solid["solid"].shape == (16, 16, 15) and solid.attrs["grid_n"] == 16
+    cleanup = {"as-printed": "none", "hybge-flow3d": "hybge-flow3d"}
+    for conv, formula in (("as-printed", "eq19"), ("hybge-flow3d", "hybge-flow3d")):
+        chain = comp / conv / "n16"
+        assert read_artifact(chain / "pore/fluid_01_x.h5").attrs["cleanup"] == cleanup[conv]
+        k = read_artifact(chain / "upscale/K_01.h5")
+        assert k.attrs["conventions"] == conv and k.attrs["formula"] == formula
+        assert np.all(k["K_diag"] > 0) and k["converged"].all()
+        assert not list((chain / "flow/tmp").glob("*.h5"))  # temp() fields removed
+        wall = read_artifact(chain / "flow/stokes_01_x.h5").attrs["wall"]
+        assert wall == {"as-printed": "corner_zero", "hybge-flow3d": "reflect"}[conv]
+        assert "converged=True" in (
+            run / f"logs/flow/A/comparison/{conv}/n16/stokes_01_x.log").read_text()
+    assert (run / "logs/pore/A/comparison/n16/solid_01.log").is_file()
+    table = (comp / "table.csv").read_text()
+    assert "as-printed" in table and "hybge-flow3d" in table
+
+
+def test_failing_script_logs_the_exception_and_its_input(tmp_path):
+    """A script that fails (here: pore_voxelize on a truncated DEM snapshot) leaves the
+    exception, its traceback and the job's input in the job's log, fails the job and
+    leaves no output behind (flowup.workflow_log.script_log)."""
+    copy_workflow(tmp_path, tiny_config(grid_n=16))
+    snap = tmp_path / "results/A/dem/snap_01.h5"
+    snap.parent.mkdir(parents=True)
+    snap.write_bytes(b"\x89HDF\r\n\x1a\n truncated")
+    out = snakemake(tmp_path, "results/A/pore/solid_01.h5", check=False)
+    assert out.returncode != 0
+    log = (tmp_path / "logs/pore/A/solid_01.log").read_text()
+    assert "ERROR rule pore_voxelize failed" in log
+    assert "input: ['results/A/dem/snap_01.h5']" in log
+    assert "Traceback (most recent call last)" in log and "ArtifactError" in log
+    assert "results/A/dem/snap_01.h5" in log.splitlines()[-1]  # the error names the file
+    assert not (tmp_path / "results/A/pore/solid_01.h5").exists()

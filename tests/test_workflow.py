@@ -356,8 +356,15 @@ def test_default_config_dry_run_lists_all_stages_for_all_cases(tmp_path):
     for rule in ("dem_packing", "dem_prepare", "dem_level", "dem_removal_sets", "dem_remove",
                  "pore_voxelize", "pore_geometry", "flow_stokes", "upscale_K", "fit_table",
                  "fit_ck", "biot_example", "biot_case", "report_summary",
-                 "richardson_stokes", "richardson_estimate"):
+                 "richardson_estimate", "comparison_table"):
         assert re.search(rf"^{rule}\s+\d+", text, re.M), f"{rule} missing from the DAG"
+    # the Richardson and comparison chains run through the rules of the main chain
+    jobs = {out: rule for rule, out in re.findall(
+        r"^rule (\w+):\n(?:\s+input: .*\n)?\s+output: ([^,\n]+)", text, re.M)}
+    for out, rule in (("results/A/richardson/n96/pore/solid_01.h5", "pore_voxelize"),
+                      ("results/A/richardson/n96/flow/stokes_01_x.h5", "flow_stokes"),
+                      ("results/A/comparison/hybge-flow3d/n96/upscale/K_01.h5", "upscale_K")):
+        assert jobs.get(out) == rule, (out, jobs.get(out))
     for case in ("A", "B1", "B2", "C", "D", "D.r"):
         assert f"results/{case}/fit/table.csv" in text
 
@@ -370,7 +377,12 @@ def test_slurm_profile_dry_runs(tmp_path):
                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     text = out.stdout + out.stderr
-    assert re.search(r"^flow_stokes\s+321", text, re.M)
+    # 321 solves of the main chain, 3 of the Richardson grid, 3 of the comparison
+    assert re.search(r"^flow_stokes\s+327", text, re.M)
+    # the profile's runtime of flow_stokes holds for the fine-grid solves too
+    fine = re.search(r"^rule flow_stokes:\n(?:(?!^rule ).)*?output: results/A/richardson/"
+                     r"(?:(?!^rule ).)*?resources: ([^\n]+)", text, re.M | re.S)
+    assert fine and "runtime=120" in fine.group(1), fine
     # the default dem.ranks = 1: one-task jobs, no MPI launcher
     assert "tasks=1" in text and "mpi=" not in text
 
@@ -412,7 +424,8 @@ def test_paper_overlay_dry_runs(tmp_path):
                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     text = out.stdout + out.stderr
-    assert re.search(r"^flow_stokes\s+321", text, re.M)
+    # 321 of the main chain, 3 of the comparison (as-printed at 200^3)
+    assert re.search(r"^flow_stokes\s+324", text, re.M)
     assert re.search(r"^dem_level\s+95", text, re.M)
     assert "richardson" not in text
     # 200^3 domains: the Stokes reservation is the paper-size estimate (quick: ~0.5 GB)
