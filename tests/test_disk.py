@@ -43,11 +43,16 @@ def test_planned_artifacts_follow_the_config(cfg):
         [p for p in planned if p.kind == "conductivity" and p.path.startswith(f"{c}/upscale/")])
         for c in cases)
     main_summaries = [p for p in planned if p.kind == "stokes_summary"
-                      and "/richardson/" not in p.path]
+                      and "/richardson/" not in p.path and "/comparison/" not in p.path]
     assert len(main_summaries) == n_solves == 321  # the paper's 321 solves
     temp = [p for p in planned if p.transient]
     assert all(p.kind == "stokes_fields" and "/flow/tmp/" in p.path for p in temp)
-    assert len(temp) == n_solves + 3  # + the Richardson fine solves of A/01
+    # + the Richardson fine solves of A/01 (96^3) and the comparison's hybge-flow3d ones
+    # (its as-printed K at 96^3 is the Richardson chain's)
+    assert len(temp) == n_solves + 3 + 3
+    assert sorted(p.path for p in temp if "/comparison/" in p.path) == [
+        f"A/comparison/hybge-flow3d/n96/flow/tmp/fields_01_{a}.h5" for a in "xyz"]
+    assert not [p for p in planned if p.path.startswith("A/comparison/n96/")]
     kept = [p.path for p in planned if p.kind == "stokes_fields" and not p.transient]
     assert kept == [f"A/flow/fields_01_{a}.h5" for a in "xyz"]  # config/cases.yaml
     assert kinds.count("flow_viz") == 3  # quick profile: flow sidecars of the kept fields

@@ -434,3 +434,31 @@ def test_paper_overlay_dry_runs(tmp_path):
     assert mem and min(mem) > 4000, mem
     for case in ("A", "B1", "B2", "C", "D", "D.r"):
         assert f"results/{case}/fit/table.csv" in text
+
+
+@pytest.mark.parametrize("comparison", [{"snapshots": ["01"]},
+                                        {"snapshots": ["01", "02"], "grid_n": 64}])
+def test_disk_plan_lists_what_the_dag_makes(tmp_path, comparison):
+    """The disk estimate (flowup.disk, checked before the first job) plans exactly the
+    pore, flow and upscale files of the DAG, in every chain: main, Richardson grid and
+    comparison (there the 96^3 grid and as-printed K of A/01 are the Richardson chain's;
+    on 64^3 it makes its own rule-I grids and both conventions' K)."""
+    from flowup import disk
+    from flowup.config import resolve_cases, viewable
+
+    cfg = yaml.safe_load((ROOT / "config" / "cases.yaml").read_text())
+    cfg["cases"]["A"]["comparison"] = comparison
+    copy_workflow(tmp_path, cfg)
+    out = subprocess.run([SNAKEMAKE, "-n", "--cores", "2"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    dag = {f for line in re.findall(r"^\s+output: (.+)$", out.stdout + out.stderr, re.M)
+           for f in line.split(", ") if re.search(r"/(pore|flow|upscale)/", f)}
+    planned = {f"results/{p.path}" for p in disk.planned_artifacts(resolve_cases(cfg),
+                                                                 viewable(cfg))
+               if re.search(r"/(pore|flow|upscale)/", p.path) and not p.path.endswith(".viz.h5")}
+    assert planned == dag, (sorted(planned - dag)[:5], sorted(dag - planned)[:5])
+    own = {f for f in dag if "/comparison/n64/pore/solid_" in f}
+    assert own == ({"results/A/comparison/n64/pore/solid_01.h5",
+                    "results/A/comparison/n64/pore/solid_02.h5"} if "grid_n" in comparison
+                   else set())

@@ -314,6 +314,51 @@ def richardson_grid_n(case: dict[str, Any]) -> int:
     return int(round(case["pore"]["grid_n"] * case["richardson"]["ratio"]))
 
 
+def solid_chain(case: dict[str, Any], grid_n: int, snap: str) -> str:
+    """Path prefix (under ``results/<case>/``) of the chain whose rule-I grid of ``snap`` on
+    ``grid_n`` cells the conventions comparison uses.
+
+    No convention changes the voxels, so the grid of the main chain (``""``) or of the
+    Richardson fine grid (``"richardson/n<N>/"``) serves when it has that ``grid_n``;
+    otherwise the comparison makes its own (``"comparison/n<N>/"``).
+
+    Examples
+    --------
+    >>> case = {"pore": {"grid_n": 48}, "richardson": {"snapshots": ["01"], "ratio": 2.0}}
+    >>> solid_chain(case, 48, "01"), solid_chain(case, 96, "01"), solid_chain(case, 96, "02")
+    ('', 'richardson/n96/', 'comparison/n96/')
+    """
+    grid_n = int(grid_n)
+    if grid_n == int(case["pore"]["grid_n"]):
+        return ""
+    if snap in case["richardson"]["snapshots"] and grid_n == richardson_grid_n(case):
+        return f"richardson/n{grid_n}/"
+    return f"comparison/n{grid_n}/"
+
+
+def conductivity_chain(case: dict[str, Any], conventions: str, grid_n: int,
+                       snap: str) -> str:
+    """Path prefix (under ``results/<case>/``) of the chain whose K of ``snap`` under
+    ``conventions`` on ``grid_n`` cells the conventions comparison uses: the main or the
+    Richardson chain when it has the same conventions and grid (:func:`solid_chain`), else
+    the comparison's own ``"comparison/<conventions>/n<N>/"``.
+
+    Examples
+    --------
+    >>> case = {"pore": {"grid_n": 48}, "richardson": {"snapshots": ["01"], "ratio": 2.0},
+    ...         "conventions": "as-printed"}
+    >>> conductivity_chain(case, "as-printed", 96, "01")
+    'richardson/n96/'
+    >>> conductivity_chain(case, "hybge-flow3d", 96, "01")
+    'comparison/hybge-flow3d/n96/'
+    """
+    if conventions == case["conventions"]:
+        prefix = solid_chain(case, grid_n, snap)
+        if not prefix.startswith("comparison/"):
+            return prefix
+    return f"comparison/{conventions}/n{int(grid_n)}/"
+
+
 def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
     """The Richardson snapshots must be snapshots of the case; the fine grid must fit."""
     rich = case["richardson"]

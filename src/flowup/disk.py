@@ -20,7 +20,14 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from flowup.config import kept_snapshots, richardson_grid_n, snapshots
+from flowup.config import (
+    comparison_grid_n,
+    conductivity_chain,
+    kept_snapshots,
+    richardson_grid_n,
+    snapshots,
+    solid_chain,
+)
 
 
 @dataclass(frozen=True)
@@ -141,18 +148,27 @@ def expected_spheres(dem: Mapping[str, Any]) -> float:
     return (1.0 - float(dem["initial_porosity"])) * volume / (4.0 / 3.0 * math.pi * mean_r3)
 
 
+def _solid(root: str, snap: str, n: int, viewable: Mapping[str, bool]) -> list[Planned]:
+    """The rule-I grid of a snapshot on an n^3 grid (and its ParaView sidecar)."""
+    out = [Planned(f"{root}/pore/solid_{snap}.h5", "pore_solid", n**3, grid_n=n)]
+    if viewable.get("pore", True):
+        out.append(Planned(f"{root}/pore/solid_{snap}.viz.h5", "pore_viz", n**3, grid_n=n))
+    return out
+
+
 def _chain(case: Mapping[str, Any], root: str, snaps: Iterable[str], n: int,
-           keep: Iterable[str], viewable: Mapping[str, bool]) -> list[Planned]:
-    """pore -> flow -> upscale artifacts of some snapshots on an n^3 grid."""
+           keep: Iterable[str], viewable: Mapping[str, bool],
+           solid: bool = True) -> list[Planned]:
+    """pore -> flow -> upscale artifacts of some snapshots on an n^3 grid (``solid``:
+    with the rule-I grids)."""
     pad = float(case["pore"]["pad"])
-    cells, domain, plane = n**3, n**3 * (1.0 + pad), float(n * n)
+    domain, plane = n**3 * (1.0 + pad), float(n * n)
     axes = list(case["flow"]["axes"])
     keep = set(keep)
     out: list[Planned] = []
     for snap in snaps:
-        out.append(Planned(f"{root}/pore/solid_{snap}.h5", "pore_solid", cells, grid_n=n))
-        if viewable.get("pore", True):
-            out.append(Planned(f"{root}/pore/solid_{snap}.viz.h5", "pore_viz", cells, grid_n=n))
+        if solid:
+            out += _solid(root, snap, n, viewable)
         for a in axes:
             out.append(Planned(f"{root}/pore/fluid_{snap}_{a}.h5", "pore_fluid", domain, grid_n=n))
             if viewable.get("pore", True):
@@ -170,6 +186,25 @@ def _chain(case: Mapping[str, Any], root: str, snaps: Iterable[str], n: int,
                     out.append(Planned(f"{root}/flow/fields_{snap}_{a}.viz.h5", "flow_viz",
                                        domain, grid_n=n))
         out.append(Planned(f"{root}/upscale/K_{snap}.h5", "conductivity", 1))
+    return out
+
+
+def _comparison(case: Mapping[str, Any], name: str,
+                viewable: Mapping[str, bool]) -> list[Planned]:
+    """The conventions comparison's own chains: what the main or the Richardson chain
+    already makes is reused by the workflow (flowup.config.solid_chain,
+    conductivity_chain), so it is not counted twice."""
+    snaps, out = case["comparison"]["snapshots"], []
+    if not snaps:
+        return out
+    c, n = dict(case), comparison_grid_n(dict(case))
+    for snap in snaps:
+        if solid_chain(c, n, snap).startswith("comparison/"):
+            out += _solid(f"{name}/comparison/n{n}", snap, n, viewable)
+    for conv in case["comparison"]["conventions"]:
+        own = [s for s in snaps if conductivity_chain(c, conv, n, s).startswith("comparison/")]
+        out += _chain(case, f"{name}/comparison/{conv}/n{n}", own, n, (), viewable,
+                      solid=False)
     return out
 
 
@@ -210,6 +245,7 @@ def planned_artifacts(cases: Mapping[str, Mapping[str, Any]],
         if rich:
             fine = richardson_grid_n(dict(case))
             out += _chain(case, f"{name}/richardson/n{fine}", rich, fine, (), viewable)
+        out += _comparison(case, name, viewable)
         out.append(Planned(f"{name}/fit/table.h5", "case_tail", 1))
     out.append(Planned("summary.md", "run_tail", 1))
     return out

@@ -97,22 +97,13 @@ def chain_file(w, path):
     return f"{RESULTS}/{w.case}/{w.chain}{path}"
 
 
-def _richardson_has(case, grid, snap):
-    rich = CASES[case]["richardson"]
-    return snap in rich["snapshots"] and int(grid) == fcfg.richardson_grid_n(CASES[case])
-
-
 def chain_solid(w):
     """Rule-I grid a chain's flow domains come from. A comparison chain takes the grid of
-    the main or the Richardson chain when that has the same grid_n (made once)."""
+    the main or the Richardson chain when that has the same grid_n (flowup.config)."""
     if not w.chain.startswith("comparison/"):
         return chain_file(w, f"pore/solid_{w.snap}.h5")
-    case, grid, snap = w.case, chain_cfg(w)["pore"]["grid_n"], w.snap
-    if grid == CASES[case]["pore"]["grid_n"]:
-        return f"{RESULTS}/{case}/pore/solid_{snap}.h5"
-    if _richardson_has(case, grid, snap):
-        return f"{RESULTS}/{case}/richardson/n{grid}/pore/solid_{snap}.h5"
-    return f"{RESULTS}/{case}/comparison/n{grid}/pore/solid_{snap}.h5"
+    prefix = fcfg.solid_chain(CASES[w.case], chain_cfg(w)["pore"]["grid_n"], w.snap)
+    return f"{RESULTS}/{w.case}/{prefix}pore/solid_{w.snap}.h5"
 
 
 def all_targets():

@@ -5,28 +5,19 @@
 # case's DEM snapshots (no DEM run) and the rules of the main chain, with the path prefix
 # `chain` = "comparison/{conv}/n{grid}/" (common.smk); a rule-I grid or a K that the main
 # or the Richardson chain already makes (same grid and conventions) is taken from there
-# instead of being computed twice (chain_solid, comparison_K).
+# instead of being computed twice (flowup.config.solid_chain, conductivity_chain).
 
 
 def comparison_cases():
     return [c for c in CASES if CASES[c]["comparison"]["snapshots"]]
 
 
-def comparison_K(case, conv, grid, snap):
-    own = CASES[case]["conventions"] == conv
-    if own and int(grid) == CASES[case]["pore"]["grid_n"]:
-        return f"{RESULTS}/{case}/upscale/K_{snap}.h5"
-    if own and _richardson_has(case, grid, snap):
-        return f"{RESULTS}/{case}/richardson/n{grid}/upscale/K_{snap}.h5"
-    return f"{RESULTS}/{case}/comparison/{conv}/n{grid}/upscale/K_{snap}.h5"
-
-
 def comparison_inputs(w):
+    """K of each listed snapshot under each convention, from the chain that makes it."""
     cfg = CASES[w.case]
     grid = fcfg.comparison_grid_n(cfg)
-    return [comparison_K(w.case, conv, grid, snap)
-            for snap in cfg["comparison"]["snapshots"]
-            for conv in cfg["comparison"]["conventions"]]
+    return [f"{RESULTS}/{w.case}/{fcfg.conductivity_chain(cfg, conv, grid, s)}upscale/K_{s}.h5"
+            for s in cfg["comparison"]["snapshots"] for conv in cfg["comparison"]["conventions"]]
 
 
 rule comparison_table:
