@@ -144,15 +144,17 @@ def test_richardson_study_pending_done_and_fine_solves(tmp_path):
 def test_failed_fine_job_is_not_hidden_by_the_main_chain_output(tmp_path):
     res, logs = tmp_path / "results", tmp_path / "logs"
     S.write_stokes(res / "A" / "flow" / "stokes_01_x.h5", 8, 0)  # main chain: fine
-    bad = logs / "richardson" / "A" / "n96" / "stokes_01_x.log"
-    bad.parent.mkdir(parents=True)
-    bad.write_text("Traceback (most recent call last):\nMemoryError\n")
     past = time.time() - 100
     os.utime(res / "A" / "flow" / "stokes_01_x.h5", (past, past))
-    os.utime(bad, (past - 50, past - 50))  # older than the main output, newer than nothing
-    assert status.failed_logs(logs, "A", res / "A") == [str(bad)]
-    S.write_stokes(res / "A" / "richardson" / "n96" / "flow" / "stokes_01_x.h5", 8, 0)
-    assert status.failed_logs(logs, "A", res / "A") == []
+    # the jobs of every chain log under logs/<stage>/<case>/<chain>
+    for chain in ("richardson/n96", "comparison/hybge-flow3d/n96"):
+        bad = logs / "flow" / "A" / chain / "stokes_01_x.log"
+        bad.parent.mkdir(parents=True)
+        bad.write_text("Traceback (most recent call last):\nMemoryError\n")
+        os.utime(bad, (past - 50, past - 50))  # older than the main output
+        assert status.failed_logs(logs, "A", res / "A") == [str(bad)]
+        S.write_stokes(res / "A" / chain / "flow" / "stokes_01_x.h5", 8, 0)
+        assert status.failed_logs(logs, "A", res / "A") == []
 
 
 def test_disk_use_per_stage_counts_links_once(tmp_path, capsys):

@@ -156,21 +156,24 @@ def failed_markers(directory: Path) -> list[Path]:
     return sorted(directory.rglob("*.failed"))
 
 
+CHAIN_STAGES = ("pore", "flow", "upscale")  # the stages of the chain wildcard (workflow)
+
+
 def failed_logs(log_dir: Path, case: str, results_case_dir: Path) -> list[str]:
     """Logs of ``case`` that report an error while their output is missing or older."""
     out: list[str] = []
     if not log_dir.is_dir():
         return out
-    # outputs keyed by stem; the Richardson chain (results/<case>/richardson/n<grid>/...,
-    # logs/richardson/<case>/n<grid>/...) reuses the main chain's stems, so it is keyed
-    # "n<grid>/<stem>"
+    # outputs keyed by stem; the Richardson and comparison chains (results/<case>/<chain>
+    # <stage>/..., logs/<stage>/<case>/<chain>...; chain e.g. "richardson/n96/") reuse the
+    # main chain's stems, so they are keyed "<chain><stem>"
     outputs: dict[str, float] = {}
     if results_case_dir.is_dir():
         for f in results_case_dir.rglob("*"):
             if f.is_file() and not f.name.endswith(".failed"):
                 rel = f.relative_to(results_case_dir).parts
-                prefix = f"{rel[1]}/" if rel[0] == "richardson" and len(rel) > 2 else ""
-                stem = prefix + f.name.split(".", 1)[0]
+                at = next((i for i, d in enumerate(rel[:-1]) if d in CHAIN_STAGES), 0)
+                stem = "".join(f"{d}/" for d in rel[:at]) + f.name.split(".", 1)[0]
                 outputs[stem] = max(outputs.get(stem, 0.0), f.stat().st_mtime)
     for stage_dir in sorted(p for p in log_dir.iterdir() if p.is_dir()):
         case_logs = stage_dir / case
@@ -184,8 +187,7 @@ def failed_logs(log_dir: Path, case: str, results_case_dir: Path) -> list[str]:
             if not ERROR_PATTERN.search(text):
                 continue
             rel = log.relative_to(case_logs).parts
-            prefix = f"{rel[0]}/" if stage_dir.name == "richardson" and len(rel) > 1 else ""
-            stem = prefix + log.name.split(".", 1)[0]
+            stem = "".join(f"{d}/" for d in rel[:-1]) + log.name.split(".", 1)[0]
             if outputs.get(stem, 0.0) < log.stat().st_mtime:
                 out.append(str(log))
     return out
