@@ -322,6 +322,20 @@ def solid_chain(case: dict[str, Any], grid_n: int, snap: str) -> str:
     Richardson fine grid (``"richardson/n<N>/"``) serves when it has that ``grid_n``;
     otherwise the comparison makes its own (``"comparison/n<N>/"``).
 
+    Parameters
+    ----------
+    case : dict
+        A resolved case (keys ``pore.grid_n``, ``richardson.snapshots``, ``.ratio``).
+    grid_n : int
+        Cells per side of the grid wanted.
+    snap : str
+        Snapshot id (``"01"``, ``"03r2"``).
+
+    Returns
+    -------
+    str
+        ``""``, ``"richardson/n<N>/"`` or ``"comparison/n<N>/"``.
+
     Examples
     --------
     >>> case = {"pore": {"grid_n": 48}, "richardson": {"snapshots": ["01"], "ratio": 2.0}}
@@ -342,6 +356,22 @@ def conductivity_chain(case: dict[str, Any], conventions: str, grid_n: int,
     ``conventions`` on ``grid_n`` cells the conventions comparison uses: the main or the
     Richardson chain when it has the same conventions and grid (:func:`solid_chain`), else
     the comparison's own ``"comparison/<conventions>/n<N>/"``.
+
+    Parameters
+    ----------
+    case : dict
+        A resolved case (as for :func:`solid_chain`, and its ``conventions`` label).
+    conventions : str
+        A name of :data:`CONVENTIONS`.
+    grid_n : int
+        Cells per side of the grid wanted.
+    snap : str
+        Snapshot id.
+
+    Returns
+    -------
+    str
+        ``""``, ``"richardson/n<N>/"`` or ``"comparison/<conventions>/n<N>/"``.
 
     Examples
     --------
