@@ -86,10 +86,10 @@ def chain_cfg(w):
     cfg = CASES[w.case]
     if not w.chain:
         return cfg
-    *kind, grid = w.chain.rstrip("/").split("/")
-    if len(kind) == 2:  # comparison/{conv}/n{grid}/
-        return fcfg.with_conventions(cfg, kind[1], int(grid[1:]))
-    return dict(cfg, pore=dict(cfg["pore"], grid_n=int(grid[1:])))
+    m = re.fullmatch(r"(richardson|comparison)(?:/(?P<conv>[^/]+))?/n(?P<grid>\d+)/", w.chain)
+    if m["conv"]:
+        return fcfg.with_conventions(cfg, m["conv"], int(m["grid"]))
+    return dict(cfg, pore=dict(cfg["pore"], grid_n=int(m["grid"])))
 
 
 def chain_file(w, path):
