@@ -31,18 +31,6 @@ log = logging.getLogger("flowup.report")
 PathLike = str | os.PathLike
 
 
-def script_logging(log_path: PathLike | None) -> logging.Logger:
-    """Send the ``flowup.report`` log (what was written) to a rule's log file."""
-    logger = logging.getLogger("flowup.report")
-    logger.setLevel(logging.INFO)
-    if log_path:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        handler = logging.FileHandler(log_path, mode="w")
-        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
-        logger.addHandler(handler)
-    return logger
-
-
 def _paper(paper: PaperReference | PathLike | None) -> PaperReference:
     if isinstance(paper, PaperReference):
         return paper
