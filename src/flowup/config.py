@@ -25,6 +25,8 @@ from typing import Any
 
 import yaml
 
+from flowup.data import schema_path
+
 SECTIONS = ("dem", "pore", "flow", "upscale", "fit", "richardson", "comparison")
 #: per-case sections chosen per case (only from `defaults`, not through base/derived_from)
 PER_CASE_SECTIONS = ("richardson", "comparison")
@@ -43,7 +45,8 @@ CONVENTIONS: dict[str, dict[tuple[str, str], str]] = {
     },
 }
 DEFAULT_CONVENTIONS = "as-printed"
-SCHEMA_PATH = Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+#: the schema shipped as package data (``workflow/schemas/`` is a symlink to its directory)
+SCHEMA_PATH = schema_path()
 NAME_PATTERN = re.compile(r"^[A-Za-z][A-Za-z0-9_.-]{0,31}$")
 AXES = ("x", "y", "z")
 

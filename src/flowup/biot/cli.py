@@ -4,7 +4,9 @@ Prints the Table-3 quantities at the source switch-off time ``t_off``: ``u_inf_m
 (max |u| in mm), ``p_inf_kpa`` (max |p| in kPa), ``eta_min``, ``eta_max``, and ``T_eq``
 (first time level after ``t_off`` with max p below ``p_eq``, default 1 Pa).  With
 ``--output`` the profiles of u, p, eta, kappa at the stored times go to one HDF5 artifact.
-The study format is documented in docs/biot.md.
+The study format is documented in docs/biot.md.  ``STUDY`` may also be the name of one of
+the paper's examples shipped with the package (``flowup biot ex61_ck7``;
+:func:`flowup.data.biot_examples_dir`), so that they run from any directory.
 """
 
 from __future__ import annotations
@@ -13,10 +15,12 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 
 from flowup.biot.io import write_result
 from flowup.biot.solver import metrics
 from flowup.biot.study import StudyError, load_study
+from flowup.data import biot_examples_dir
 from flowup.io import ArtifactError, provenance
 
 
@@ -26,7 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run a 1D nonlinear Biot study (paper §6): P1 displacement, cell-centred "
         "pressure, RT0/CCFD flux, backward Euler, time-lagged kappa(eta).",
     )
-    parser.add_argument("study", help="study YAML file (see docs/biot.md)")
+    shipped = ", ".join(sorted(p.stem for p in biot_examples_dir().glob("*.yaml")))
+    parser.add_argument("study", help="study YAML file (see docs/biot.md), or the name of a "
+                        f"shipped example: {shipped}")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--output", "-o", help="write profiles/series to this HDF5 file")
     parser.add_argument("--method", choices=("banded", "three_field"), default="banded",
@@ -35,10 +41,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def study_path(study: str) -> Path:
+    """``study`` as given when it is a file, else the shipped example of that name (a name
+    that is neither is returned as given, so that the error names it)."""
+    given = Path(study)
+    shipped = biot_examples_dir() / f"{study}.yaml"
+    if not given.exists() and given.name == study and shipped.is_file():
+        return shipped
+    return given
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(sys.argv[1:] if argv is None else argv)
     try:
-        study = load_study(args.study)
+        study = load_study(study_path(args.study))
     except StudyError as exc:
         print(f"flowup biot: error: {exc}", file=sys.stderr)
         return 2

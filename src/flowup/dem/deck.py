@@ -17,7 +17,10 @@ from typing import Any
 
 import numpy as np
 
-TEMPLATE_DIR = Path(__file__).resolve().parents[3] / "liggghts_templates"
+from flowup.data import templates_dir
+
+#: the deck templates shipped as package data (``liggghts_templates/`` links to them)
+TEMPLATE_DIR = templates_dir()
 WALLS = ("xlo", "xhi", "ylo", "yhi", "zlo", "zhi")
 #: plate margin beyond the box, as a fraction of the box edge (edges of the plates overlap)
 PLATE_MARGIN = 0.12

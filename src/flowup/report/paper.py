@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import pandas as pd
+
+from flowup.data import paper_dir
 
 #: Environment variable that overrides the reference directory.
 REFERENCE_ENV = "FLOWUP_PAPER_REFERENCE"
@@ -112,7 +113,7 @@ class PaperReference:
 
 def shipped_reference_dir() -> Path:
     """Directory of the paper's tables shipped as package data (``flowup/data/paper``)."""
-    return Path(str(resources.files("flowup.data.paper")))
+    return paper_dir()
 
 
 def shipped_reference_files() -> list[Path]:
