@@ -23,11 +23,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import solve_stokes  # noqa: E402
 from flowup.flow.solver import _PeakRSS  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
-from flowup.pore.io import read_snapshot  # noqa: E402
 from flowup.upscale import SolveFields, upscale  # noqa: E402
 from flowup.upscale.richardson import observed_order  # noqa: E402
 

@@ -23,13 +23,13 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from flowup.dem.snapshot import Snapshot, read_snapshot  # noqa: E402
 from flowup.flow import solve_stokes  # noqa: E402
 from flowup.pore import VoxelGrid, layer_cells, pore_geometry, voxel_grid, voxelize  # noqa: E402
-from flowup.pore.io import SphereSnapshot, read_snapshot  # noqa: E402
 from flowup.upscale import SolveFields, upscale  # noqa: E402
 
 
-def exact_trimmed_porosity(snap: SphereSnapshot, h: float, t: int, fine: int) -> float:
+def exact_trimmed_porosity(snap: Snapshot, h: float, t: int, fine: int) -> float:
     """Fluid fraction of ``[box_lo + t h, box_hi - t h]`` by rule I on an ``h/fine`` grid."""
     a, b = snap.box_lo + t * h, snap.box_hi - t * h
     hf = h / fine
@@ -85,10 +85,10 @@ def main(argv: list[str] | None = None) -> int:
         grid = row["walls"][2]
         h = grid.voxel_size
         exact = exact_trimmed_porosity(snap, h, t, args.fine)
-        load = float(snap.attrs.get("load_kpa", np.nan))
+        load = snap.load_kpa
         print(f"{path.stem[5:]:>4} {load:5.0f}{snap.attrs.get('branch', '')} "
               f"{(snap.box_hi[2] - snap.box_lo[2]) / h:6.2f} {grid.slip[2] / h:+6.2f} | "
-              f"{float(snap.attrs.get('porosity', np.nan)):.4f} | "
+              f"{snap.porosity:.4f} | "
               f"{row['centre'][0]:.4f} {row['walls'][0]:.4f} | "
               f"{row['centre'][1]:.4f} {row['walls'][1]:.4f} {exact:.4f}"
               + (f" | {ks[0]} ; {ks[1]}" if args.solve else ""), flush=True)

@@ -220,3 +220,14 @@ def test_viewable_profile_defaults_and_top_level_wins():
     cfg["profiles"]["paper"]["viewable"] = {"stokes": True}
     with pytest.raises(ConfigError, match=r"key 'profiles.paper.viewable'.*stokes"):
         viewable(cfg)
+
+
+def test_snapshot_info_and_the_deprecated_name():
+    from flowup import config
+
+    levels = config.dem_levels([100.0, 300.0, 200.0])
+    assert levels == [config.SnapshotInfo("01", 1, 100.0, "L"),
+                      config.SnapshotInfo("02", 2, 300.0, "L"),
+                      config.SnapshotInfo("03", 3, 200.0, "U")]
+    with pytest.warns(FutureWarning, match="use flowup.config.SnapshotInfo"):
+        assert config.Snapshot is config.SnapshotInfo

@@ -8,11 +8,19 @@ import pytest
 import tifffile
 from test_flow_mac import DUCT
 
+from flowup.dem.snapshot import Snapshot
 from flowup.flow.cli import main
 from flowup.io import provenance
 from flowup.pore import voxel_grid
-from flowup.pore.io import SphereSnapshot, write_solid
+from flowup.pore.io import write_solid
 
+
+def _one_sphere():
+    """A DEM snapshot of one sphere in a unit box (write_solid records its metadata)."""
+    return Snapshot(ids=np.ones(1), positions=np.zeros((1, 3)), radii=np.ones(1),
+                    wall_positions=np.array([0.0, 1, 0, 1, 0, 1]), wall_stress=np.zeros(6),
+                    target_stress=0.0, load_kpa=0.0, kinetic_energy=0.0,
+                    unbalanced_force_ratio=0.0, steps=0, step=0, level=1, attrs={})
 
 def _run(capsys, *argv):
     code = main([str(a) for a in argv])
@@ -57,7 +65,7 @@ def test_all_four_formats_give_the_same_tensor(tmp_path, capsys):
     tifffile.imwrite(tmp_path / "img.tif", solid)
     h = 2e-6
     grid = voxel_grid(np.zeros(3), np.full(3, 12 * h), 12)
-    snap = SphereSnapshot(np.zeros((1, 3)), np.ones(1), np.zeros(3), np.ones(3), {})
+    snap = _one_sphere()
     write_solid(tmp_path / "solid_01.h5", solid.astype(bool), grid, snap, 12,
                 provenance(case="T"))
     runs = {

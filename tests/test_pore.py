@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from flowup.io import provenance, read_artifact, write_artifact
+from flowup.dem.snapshot import Snapshot, read_snapshot, write_snapshot
+from flowup.io import ArtifactError, provenance, read_artifact, write_artifact
 from flowup.pore import (
     POROSITY_STEPS,
     PoreGeometryError,
@@ -17,7 +18,7 @@ from flowup.pore import (
     voxelize,
     voxelize_reference,
 )
-from flowup.pore.io import read_fluid, read_snapshot, read_solid, write_fluid, write_solid
+from flowup.pore.io import read_fluid, read_solid, write_fluid, write_solid
 
 
 def _brute(positions, radii, grid):
@@ -300,16 +301,19 @@ def test_geometry_along_each_axis_shares_the_sample():
 # ------------------------------------------------------------------ artifacts
 
 
-def _snapshot_file(path, rng):
-    box_hi = np.array([1e-3, 1e-3, 0.95e-3])
-    pos, radii = _packing(rng, 30, box_hi)
-    write_artifact(
-        path,
-        {"positions": (pos, "m"), "radii": (radii, "m"), "box_lo": (np.zeros(3), "m"),
-         "box_hi": (box_hi, "m")},
-        attrs={"load_kpa": 300.0, "branch": "L", "porosity": 0.41, "removal_set": 0},
-        provenance_attrs=provenance(case="T"),
+def _snapshot_file(path, rng, box_hi=(1e-3, 1e-3, 0.95e-3), n=30, load_kpa=300.0,
+                   attrs=None):
+    """A DEM snapshot artifact as the DEM stage writes it (flowup.dem.snapshot)."""
+    box_hi = np.asarray(box_hi)
+    pos, radii = _packing(rng, n, box_hi)
+    walls = np.column_stack([np.zeros(3), box_hi]).reshape(-1)
+    snap = Snapshot(
+        ids=np.arange(1, n + 1), positions=pos, radii=radii, wall_positions=walls,
+        wall_stress=np.zeros(6), target_stress=load_kpa * 1e3, load_kpa=load_kpa,
+        kinetic_energy=0.0, unbalanced_force_ratio=0.0, steps=1, step=1, level=3,
+        attrs=attrs or {"branch": "L", "removal_set": 0, "snap": "03"},
     )
+    write_snapshot(path, snap, provenance(case="T"))
     return pos, radii, box_hi
 
 
@@ -318,7 +322,9 @@ def test_solid_and_fluid_artifacts_roundtrip(tmp_path):
     pos, radii, box_hi = _snapshot_file(tmp_path / "snap_03.h5", rng)
     snap = read_snapshot(tmp_path / "snap_03.h5")
     np.testing.assert_array_equal(snap.positions, pos)
-    assert snap.attrs == {"load_kpa": 300.0, "branch": "L", "removal_set": 0, "porosity": 0.41}
+    np.testing.assert_array_equal(snap.box_hi, box_hi)
+    assert snap.load_kpa == 300.0 and 0.3 < snap.porosity < 1
+    assert (snap.attrs["branch"], snap.attrs["removal_set"]) == ("L", 0)
     grid = voxel_grid(snap.box_lo, snap.box_hi, 20)
     solid = voxelize(snap.positions, snap.radii, grid)
     prov = provenance(case="T", wildcards={"snap": "03"}, config={"grid_n": 20})
@@ -326,9 +332,10 @@ def test_solid_and_fluid_artifacts_roundtrip(tmp_path):
     sg = read_solid(tmp_path / "solid_03.h5")
     np.testing.assert_array_equal(sg.solid, solid)
     assert sg.voxel_size == pytest.approx(5e-5) and sg.attrs["load_kpa"] == 300.0
+    assert sg.attrs["branch"] == "L" and sg.attrs["removal_set"] == 0
     assert sg.porosity == pytest.approx(1 - solid.mean())
     art = read_artifact(tmp_path / "solid_03.h5")
-    assert art.units["voxel_size"] == "m" and art.attrs["snapshot_porosity"] == 0.41
+    assert art.units["voxel_size"] == "m" and art.attrs["snapshot_porosity"] == snap.porosity
     assert art.attrs["grid_anchor"] == "centre" and art.units["slip"] == "m"
     # the centred grid is uniform: seam = n on every axis, slip 0
     np.testing.assert_array_equal(art["seam"], [20, 20, 19])
@@ -346,22 +353,35 @@ def test_solid_and_fluid_artifacts_roundtrip(tmp_path):
     assert fa.attrs["sample_shape"].tolist() == list(dom.sample_shape)
 
 
-def test_reads_the_dem_stage_snapshot_format(tmp_path):
-    from flowup.dem import snapshot as dem
-
+def test_snapshot_reader_checks_the_spheres_and_the_box(tmp_path):
     rng = np.random.default_rng(2)
-    pos, radii = _packing(rng, 20, np.array([1e-3, 1e-3, 1e-3]))
-    walls = np.array([0.0, 1e-3, 0.0, 1e-3, 0.0, 0.96e-3])
-    snap = dem.Snapshot(
-        ids=np.arange(20), positions=pos, radii=radii, wall_positions=walls,
-        wall_stress=np.zeros(6), target_stress=4e5, load_kpa=400.0, kinetic_energy=0.0,
-        unbalanced_force_ratio=0.0, steps=1, step=1, level=4,
-        attrs={"branch": "U", "removal_set": 0, "snap": "04"},
-    )
-    dem.write_snapshot(tmp_path / "snap_04.h5", snap, provenance(case="T"))
+    _snapshot_file(tmp_path / "snap_04.h5", rng, box_hi=(1e-3, 1e-3, 0.96e-3), n=20,
+                   load_kpa=400.0, attrs={"branch": "U", "removal_set": 0, "snap": "04"})
     out = read_snapshot(tmp_path / "snap_04.h5")
-    assert out.attrs["load_kpa"] == 400.0 and out.attrs["branch"] == "U"
-    assert out.attrs["removal_set"] == 0 and 0 < out.attrs["porosity"] < 1
+    assert out.load_kpa == 400.0 and out.attrs["branch"] == "U"
     np.testing.assert_allclose(out.box_hi, [1e-3, 1e-3, 0.96e-3])
+    art = read_artifact(tmp_path / "snap_04.h5")
+    data = {k: (v, art.units[k]) for k, v in art.data.items()}
+    bad = dict(data, radii=(np.ones(3), "m"))
+    write_artifact(tmp_path / "bad_radii.h5", bad, attrs=dict(art.attrs))
+    with pytest.raises(ArtifactError, match=r"bad_radii\.h5: positions \(20, 3\) and radii"):
+        read_snapshot(tmp_path / "bad_radii.h5")
+    walls = np.array([0.0, 1e-3, 0.0, 1e-3, 1e-3, 0.0])
+    write_artifact(tmp_path / "bad_box.h5", dict(data, wall_positions=(walls, "m")),
+                   attrs=dict(art.attrs))
+    with pytest.raises(ArtifactError, match=r"bad_box\.h5: wall_positions .* invalid"):
+        read_snapshot(tmp_path / "bad_box.h5")
     grid = voxel_grid(out.box_lo, out.box_hi, 25)
     assert grid.shape == (25, 25, 24)
+
+
+def test_old_snapshot_names_warn_and_give_the_dem_reader():
+    import flowup.pore.io as pio
+    from flowup.dem import snapshot
+
+    with pytest.warns(FutureWarning, match="use flowup.dem.snapshot.read_snapshot"):
+        assert pio.read_snapshot is snapshot.read_snapshot
+    with pytest.warns(FutureWarning, match="use flowup.dem.snapshot.Snapshot"):
+        assert pio.SphereSnapshot is snapshot.Snapshot
+    with pytest.raises(AttributeError):
+        pio.no_such_name  # noqa: B018

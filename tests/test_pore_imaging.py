@@ -4,11 +4,19 @@ import numpy as np
 import pytest
 import tifffile
 
+from flowup.dem.snapshot import Snapshot
 from flowup.imaging import ImageError, parse_shape, read_image
 from flowup.io import provenance, write_artifact
 from flowup.pore import voxel_grid
-from flowup.pore.io import SphereSnapshot, write_solid
+from flowup.pore.io import write_solid
 
+
+def _one_sphere():
+    """A DEM snapshot of one sphere in a unit box (write_solid records its metadata)."""
+    return Snapshot(ids=np.ones(1), positions=np.zeros((1, 3)), radii=np.ones(1),
+                    wall_positions=np.array([0.0, 1, 0, 1, 0, 1]), wall_stress=np.zeros(6),
+                    target_stress=0.0, load_kpa=0.0, kinetic_energy=0.0,
+                    unbalanced_force_ratio=0.0, steps=0, step=0, level=1, attrs={})
 
 def _image():
     rng = np.random.default_rng(0)
@@ -63,7 +71,7 @@ def test_tiff_stack(tmp_path):
 def test_flowup_voxel_artifact(tmp_path):
     solid = _image() > 0
     grid = voxel_grid(np.zeros(3), np.array([5, 6, 7]) * 1e-5, 7)
-    snap = SphereSnapshot(np.zeros((1, 3)), np.ones(1), np.zeros(3), np.ones(3), {})
+    snap = _one_sphere()
     write_solid(tmp_path / "solid_01.h5", solid, grid, snap, 7, provenance(case="T"))
     out = read_image(tmp_path / "solid_01.h5")
     np.testing.assert_array_equal(out.solid, solid)

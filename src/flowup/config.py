@@ -19,6 +19,7 @@ import copy
 import json
 import re
 import sys
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -56,8 +57,9 @@ class ConfigError(ValueError):
 
 
 @dataclass(frozen=True)
-class Snapshot:
-    """One geometry the pore/flow stages work on.
+class SnapshotInfo:
+    """Which geometry the pore/flow stages work on: the id, level, load and branch of one
+    snapshot of a case (no spheres; those are in :class:`flowup.dem.snapshot.Snapshot`).
 
     Attributes
     ----------
@@ -422,7 +424,7 @@ def check_case(case: dict[str, Any], parent: dict[str, Any] | None = None) -> No
                 )
 
 
-def snapshots(case: dict[str, Any], cases: dict[str, dict] | None = None) -> list[Snapshot]:
+def snapshots(case: dict[str, Any], cases: dict[str, dict] | None = None) -> list[SnapshotInfo]:
     """The geometries of a resolved case, in load order.
 
     For a derived case ``cases`` (all resolved cases) supplies the parent's loads.
@@ -435,15 +437,15 @@ def snapshots(case: dict[str, Any], cases: dict[str, dict] | None = None) -> lis
     for load in case["removal"]["loads_kpa"]:
         lvl = next(s for s in parent_levels if s.load_kpa == load and s.branch == "L")
         for k in range(1, len(case["removal"]["porosity_targets"]) + 1):
-            out.append(Snapshot(f"{lvl.level:02d}r{k}", lvl.level, lvl.load_kpa, "L", k))
+            out.append(SnapshotInfo(f"{lvl.level:02d}r{k}", lvl.level, lvl.load_kpa, "L", k))
     return out
 
 
-def dem_levels(loads_kpa: list[float]) -> list[Snapshot]:
+def dem_levels(loads_kpa: list[float]) -> list[SnapshotInfo]:
     """DEM levels 1..K with their load and branch (L up to the peak, U after)."""
     peak = loads_kpa.index(max(loads_kpa))
     return [
-        Snapshot(f"{i + 1:02d}", i + 1, float(load), "L" if i <= peak else "U")
+        SnapshotInfo(f"{i + 1:02d}", i + 1, float(load), "L" if i <= peak else "U")
         for i, load in enumerate(loads_kpa)
     ]
 
@@ -480,3 +482,13 @@ def main(argv: list[str]) -> int:
     else:
         print(f"{args.config}: {len(cases)} cases OK ({', '.join(cases)})")
     return 0
+
+
+def __getattr__(name: str) -> Any:
+    # deprecated name (flowup 0.1): "Snapshot" is the DEM stage's class of spheres
+    if name == "Snapshot":
+        warnings.warn("flowup.config.Snapshot is deprecated and will be removed; use "
+                      "flowup.config.SnapshotInfo (flowup.dem.snapshot.Snapshot holds the "
+                      "spheres)", FutureWarning, stacklevel=2)
+        return SnapshotInfo
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -213,8 +213,8 @@ def read_spheres(path: str | os.PathLike) -> SphereInput:
         data = data.reshape(-1, 4)
         pos, rad = data[:, :3], data[:, 3]
     elif suffix in (".h5", ".hdf5"):
+        from flowup.dem.snapshot import read_snapshot
         from flowup.io import ArtifactError
-        from flowup.pore.io import read_snapshot
 
         try:
             snap = read_snapshot(p)

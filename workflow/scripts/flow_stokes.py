@@ -11,12 +11,13 @@ subvoxel`` the DEM snapshot (a declared input) gives the sphere surfaces.
 
 import logging
 
+from flowup.dem.snapshot import read_snapshot
 from flowup.flow import solve_stokes
 from flowup.flow.io import write_stokes, write_stokes_summary
 from flowup.flow.subvoxel import domain_surface
 from flowup.flow.summary import summarize
 from flowup.io import provenance
-from flowup.pore.io import read_fluid, read_snapshot
+from flowup.pore.io import read_fluid
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
 logging.basicConfig(

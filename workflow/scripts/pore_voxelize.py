@@ -3,9 +3,10 @@
 import logging
 import time
 
+from flowup.dem.snapshot import read_snapshot
 from flowup.io import provenance
 from flowup.pore import voxel_grid, voxelize
-from flowup.pore.io import read_snapshot, write_solid
+from flowup.pore.io import write_solid
 from flowup.viz import write_stage_viewables
 
 sm = snakemake  # noqa: F821 (injected by Snakemake)
@@ -28,7 +29,7 @@ try:
     solid = voxelize(snap.positions, snap.radii, grid)
     por = 1.0 - solid.mean()
     log.info("rule I: porosity %.6f (DEM snapshot: %s) in %.2f s", por,
-             snap.attrs.get("porosity", "n/a"), time.perf_counter() - t0)
+             snap.porosity, time.perf_counter() - t0)
     write_solid(
         sm.output[0], solid, grid, snap, cfg["grid_n"],
         provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg),

@@ -13,6 +13,9 @@ steps of this level), ``step`` (cumulative counter), ``level``.
 Root attributes: ``branch`` (L/U), ``snap``, ``stage`` (hydrostatic | oedometric | removal),
 ``removal_set`` (0 for plain snapshots), ``liggghts_version``, ``equilibrium_criterion``,
 plus provenance.
+
+:func:`read_snapshot` is the one reader of these files: the pore and flow stages (rule-I
+voxelization, the sub-voxel boundary) and ``flowup permeability --spheres`` use it too.
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ import numpy as np
 
 from flowup.dem.deck import WALLS
 from flowup.dem.geometry import coordination_number, solid_volume
-from flowup.io import read_artifact, write_artifact
+from flowup.io import ArtifactError, read_artifact, write_artifact
 
 REQUIRED = ("ids", "positions", "radii", "box_lo", "box_hi", "wall_positions", "wall_stress",
             "target_stress", "load_kpa", "porosity")
@@ -34,7 +37,13 @@ REQUIRED = ("ids", "positions", "radii", "box_lo", "box_hi", "wall_positions", "
 
 @dataclass(frozen=True)
 class Snapshot:
-    """One DEM state as stored in a snapshot artifact (arrays in SI units)."""
+    """One DEM state as stored in a snapshot artifact (arrays in SI units).
+
+    ``attrs`` holds the root attributes (``branch``, ``snap``, ``stage``, ``removal_set``,
+    ...). ``porosity`` is the stored overlap- and wall-corrected porosity when the state was
+    read back; :func:`write_snapshot` always recomputes it from the spheres, so a state
+    being built leaves it NaN.
+    """
 
     ids: np.ndarray
     positions: np.ndarray
@@ -49,6 +58,7 @@ class Snapshot:
     step: int
     level: int
     attrs: Mapping[str, Any]
+    porosity: float = float("nan")
 
     @property
     def box_lo(self) -> np.ndarray:
@@ -94,16 +104,34 @@ def write_snapshot(path: str | os.PathLike, snap: Snapshot,
 
 
 def read_snapshot(path: str | os.PathLike) -> Snapshot:
-    """Read a snapshot artifact (raises :class:`flowup.io.ArtifactError` if damaged)."""
+    """Read a snapshot artifact.
+
+    Raises
+    ------
+    flowup.io.ArtifactError
+        Naming the file, when it is damaged, lacks a dataset of :data:`REQUIRED`, or its
+        spheres or box are malformed (positions not (n, 3), radii not (n,), walls not
+        ``lo < hi`` per axis).
+    """
     art = read_artifact(path)
     for name in REQUIRED:
         art[name]  # noqa: B018 - raises ArtifactError naming the file and the dataset
     d = art.data
+    pos = np.asarray(d["positions"], dtype=float)
+    rad = np.asarray(d["radii"], dtype=float)
+    walls = np.asarray(d["wall_positions"], dtype=float).reshape(-1)
+    if pos.ndim != 2 or pos.shape[1] != 3 or rad.shape != (pos.shape[0],):
+        raise ArtifactError(
+            f"{path}: positions {pos.shape} and radii {rad.shape} do not describe n spheres"
+        )
+    if walls.shape != (6,) or np.any(walls[1::2] <= walls[0::2]):
+        raise ArtifactError(f"{path}: wall_positions {walls.tolist()} invalid (need "
+                            "xlo < xhi, ylo < yhi, zlo < zhi)")
     return Snapshot(
         ids=np.asarray(d["ids"]),
-        positions=np.asarray(d["positions"]),
-        radii=np.asarray(d["radii"]),
-        wall_positions=np.asarray(d["wall_positions"]),
+        positions=pos,
+        radii=rad,
+        wall_positions=walls,
         wall_stress=np.asarray(d["wall_stress"]),
         target_stress=float(d["target_stress"]),
         load_kpa=float(d["load_kpa"]),
@@ -113,4 +141,5 @@ def read_snapshot(path: str | os.PathLike) -> Snapshot:
         step=int(d.get("step", 0)),
         level=int(d.get("level", 0)),
         attrs=dict(art.attrs),
+        porosity=float(d["porosity"]),
     )

@@ -373,7 +373,8 @@ def _removed(snap: Snapshot, ids: np.ndarray) -> Snapshot:
     pos, rad = snap.positions[keep], snap.radii[keep]
     attrs = dict(snap.attrs)
     attrs["__porosity"] = porosity(pos, rad, snap.box_lo, snap.box_hi)
-    return replace(snap, ids=snap.ids[keep], positions=pos, radii=rad, attrs=attrs)
+    return replace(snap, ids=snap.ids[keep], positions=pos, radii=rad, attrs=attrs,
+                   porosity=attrs["__porosity"])
 
 
 def remove_spheres(sets_path: str | os.PathLike, parent_snapshot: str | os.PathLike,

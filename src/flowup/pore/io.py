@@ -1,5 +1,7 @@
 """Artifacts of the pore stage: DEM snapshots in, rule-I grids and flow domains out.
 
+The snapshots are read with the DEM stage's reader, :func:`flowup.dem.snapshot.read_snapshot`.
+
 ``results/{case}/pore/solid_{snap}.h5``
     ``solid`` (bool, rule-I grid), ``voxel_size`` [m], ``origin`` [m] (corner of cell 0),
     ``seam`` [1] and ``slip`` [m] per axis (:class:`flowup.pore.voxelize.VoxelGrid`: first
@@ -20,6 +22,7 @@
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from flowup.dem.snapshot import Snapshot
 from flowup.io import ArtifactError, read_artifact, write_artifact
 from flowup.pore.geometry import AXIS_NAMES, POROSITY_STEPS, FluidDomain
 from flowup.pore.voxelize import VoxelGrid
@@ -38,53 +42,6 @@ VOXEL_BOX_RULES = {
 }
 
 
-@dataclass(frozen=True)
-class SphereSnapshot:
-    """A DEM snapshot as the pore stage needs it.
-
-    Attributes
-    ----------
-    positions : numpy.ndarray, shape (n, 3)
-        Sphere centres, m.
-    radii : numpy.ndarray, shape (n,)
-        Radii, m.
-    box_lo, box_hi : numpy.ndarray, shape (3,)
-        Inner wall faces of the DEM box, m.
-    attrs : dict
-        ``load_kpa``, ``branch``, ``removal_set``, ``porosity`` when present.
-    """
-
-    positions: np.ndarray
-    radii: np.ndarray
-    box_lo: np.ndarray
-    box_hi: np.ndarray
-    attrs: dict[str, Any]
-
-
-def read_snapshot(path: str | os.PathLike) -> SphereSnapshot:
-    """Read a DEM snapshot (``positions``, ``radii``, ``box_lo``, ``box_hi`` + attrs)."""
-    art = read_artifact(path)
-    pos = np.asarray(art["positions"], dtype=float)
-    rad = np.asarray(art["radii"], dtype=float)
-    lo = np.asarray(art["box_lo"], dtype=float).reshape(-1)
-    hi = np.asarray(art["box_hi"], dtype=float).reshape(-1)
-    if pos.ndim != 2 or pos.shape[1] != 3 or rad.shape != (pos.shape[0],):
-        raise ArtifactError(
-            f"{path}: positions {pos.shape} and radii {rad.shape} do not describe n spheres"
-        )
-    if lo.shape != (3,) or hi.shape != (3,) or np.any(hi <= lo):
-        raise ArtifactError(f"{path}: box_lo {lo.tolist()} / box_hi {hi.tolist()} invalid")
-    # the DEM stage stores load_kpa and porosity as datasets, branch/removal_set as
-    # attributes; accept either place for each
-    attrs: dict[str, Any] = {}
-    for key in (*SNAPSHOT_ATTRS, "porosity", "snap"):
-        if key in art.attrs:
-            attrs[key] = art.attrs[key]
-        elif key in art.data and np.ndim(art.data[key]) == 0:
-            attrs[key] = art.data[key]
-    return SphereSnapshot(pos, rad, lo, hi, _plain(attrs))
-
-
 def _plain(attrs: Mapping[str, Any]) -> dict[str, Any]:
     """numpy scalars -> Python scalars (JSON-friendly)."""
     return {k: (v.item() if isinstance(v, np.generic) else v) for k, v in attrs.items()}
@@ -94,7 +51,7 @@ def write_solid(
     path: str | os.PathLike,
     solid: np.ndarray,
     grid: VoxelGrid,
-    snapshot: SphereSnapshot,
+    snapshot: Snapshot,
     grid_n: int,
     provenance_attrs: Mapping[str, Any] | None = None,
     anchor: str = "centre",
@@ -107,8 +64,11 @@ def write_solid(
     if anchor not in VOXEL_BOX_RULES:
         raise ValueError(f"anchor must be one of {tuple(VOXEL_BOX_RULES)}, got {anchor!r}")
     por = 1.0 - float(np.count_nonzero(solid)) / solid.size
-    attrs: dict[str, Any] = {k: snapshot.attrs[k] for k in SNAPSHOT_ATTRS if k in snapshot.attrs}
-    attrs["snapshot_porosity"] = snapshot.attrs.get("porosity", float("nan"))
+    # load_kpa is a dataset of the snapshot, branch and removal_set root attributes
+    attrs: dict[str, Any] = {"load_kpa": float(snapshot.load_kpa)}
+    attrs.update(_plain({k: snapshot.attrs[k] for k in SNAPSHOT_ATTRS[1:]
+                         if k in snapshot.attrs}))
+    attrs["snapshot_porosity"] = float(snapshot.porosity)
     attrs.update(grid_n=int(grid_n), voxel_box=VOXEL_BOX_RULES[anchor], grid_anchor=anchor,
                  rule="I (cell centre in a sphere)")
     return write_artifact(
@@ -244,3 +204,20 @@ def read_fluid(path: str | os.PathLike) -> FluidArtifact:
         porosity=por,
         attrs=_plain(art.attrs),
     )
+
+
+_MOVED = {"read_snapshot": "flowup.dem.snapshot.read_snapshot",
+          "SphereSnapshot": "flowup.dem.snapshot.Snapshot"}
+
+
+def __getattr__(name: str) -> Any:
+    # deprecated names (flowup 0.1): the DEM stage owns the one snapshot reader and class
+    if name in _MOVED:
+        warnings.warn(
+            f"flowup.pore.io.{name} is deprecated and will be removed; use {_MOVED[name]} "
+            "(the DEM snapshot, with load_kpa and porosity as fields, not attrs)",
+            FutureWarning, stacklevel=2)
+        from flowup.dem import snapshot
+
+        return getattr(snapshot, _MOVED[name].rsplit(".", 1)[1])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
