@@ -40,7 +40,8 @@ import numpy as np  # noqa: E402
 
 from flowup.flow import estimate_memory_bytes, solve_stokes  # noqa: E402
 from flowup.flow import geometries as geo  # noqa: E402
-from flowup.flow.solver import LEGACY_OPTIONS, peak_rss_mb  # noqa: E402
+from flowup.flow.memory import peak_rss_mb  # noqa: E402
+from flowup.flow.solver import LEGACY_OPTIONS  # noqa: E402
 
 
 def packing(n: int, seed: int, axis: int) -> np.ndarray:

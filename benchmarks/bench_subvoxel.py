@@ -25,7 +25,7 @@ import numpy as np  # noqa: E402
 
 from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import solve_stokes  # noqa: E402
-from flowup.flow.solver import _PeakRSS  # noqa: E402
+from flowup.flow.memory import PeakRSS  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
 from flowup.upscale import SolveFields, upscale  # noqa: E402
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
         cost = {}
         for boundary in ("staircase", "subvoxel"):
             surface = None
-            base = _PeakRSS()._rss() / 2**20
+            base = PeakRSS()._rss() / 2**20
             t0, c0 = time.perf_counter(), time.process_time()
             if boundary == "subvoxel":
                 surface = domain_surface(snap.positions, snap.radii, corner, h,

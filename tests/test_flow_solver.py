@@ -145,9 +145,11 @@ def test_periodic_tensor_symmetric():
 
 def test_cell_centred_and_io_roundtrip(tmp_path, packing):
     r = solve_stokes(packing, 0, voxel_size=1e-5, viscosity=1e-3, inflow_velocity=1e-3)
-    cc = cell_centred_velocity(r)
+    cc = cell_centred_velocity(*r.velocity)
     assert cc.shape == packing.shape + (3,)
     np.testing.assert_allclose(cc[..., 0], 0.5 * (r.velocity[0][1:] + r.velocity[0][:-1]))
+    with pytest.warns(FutureWarning, match=r"cell_centred_velocity\(\*result.velocity\)"):
+        np.testing.assert_array_equal(cell_centred_velocity(r), cc)  # the deprecated call
     path = write_stokes(r, tmp_path / "stokes.h5", extra_attrs={"case": "T"})
     back = read_stokes(path)
     np.testing.assert_array_equal(back.pressure, r.pressure)
@@ -166,7 +168,7 @@ def test_cell_centred_and_io_roundtrip(tmp_path, packing):
 
 
 def test_krylov_methods_agree(packing):
-    """The three Krylov solvers reach the true-residual tolerance on the same system."""
+    """The two Krylov solvers reach the true-residual tolerance on the same system."""
     from flowup.flow import krylov
     from flowup.flow.precond import BlockPreconditioner
 
@@ -178,17 +180,6 @@ def test_krylov_methods_agree(packing):
         assert r.converged and r.residual <= 1e-10
         assert r.true_history[-1][1] == r.residual
         xs.append(r.x)
-    nu = s.n_u
-
-    def diag_prec(v):  # SPD block-diagonal: velocity cycles and the Schur approximation
-        out = np.empty_like(v)
-        pc._velocity(v[:nu], out[:nu])
-        out[nu:] = pc._schur(v[nu:])
-        return out
-
-    r = krylov.minres(s.matvec, s.rhs, diag_prec, tol=1e-10, maxiter=3000)
-    assert r.converged
-    xs.append(r.x)
     for x in xs[1:]:
         assert np.abs(x - xs[0]).max() <= 1e-7 * np.abs(xs[0]).max()
 

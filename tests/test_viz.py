@@ -9,6 +9,7 @@ import pytest
 from _require import require_module
 
 from flowup import viz
+from flowup.flow import cell_centred_velocity
 from flowup.io import ArtifactError, write_artifact
 from flowup.report import synthetic as S
 
@@ -33,12 +34,12 @@ def test_cell_centred_velocity():
     vy = np.zeros((2, 2, 1))
     vz = np.zeros((2, 1, 2))
     vz[:, :, 1] = 4.0
-    v = viz.cell_centred_velocity(vx, vy, vz)
+    v = cell_centred_velocity(vx, vy, vz)
     assert v.shape == (2, 1, 1, 3)
     np.testing.assert_allclose(v[:, 0, 0, 0], [0.5, 1.5])
     np.testing.assert_allclose(v[:, 0, 0, 2], [2.0, 2.0])
     with pytest.raises(ValueError):
-        viz.cell_centred_velocity(vx, vy, np.zeros((2, 1, 3)))
+        cell_centred_velocity(vx, vy, np.zeros((2, 1, 3)))
 
 
 def test_paraview_order_puts_x_fastest():

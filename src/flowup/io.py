@@ -138,9 +138,14 @@ def _as_attr(value: Any) -> Any:
     return value
 
 
-def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
+def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any],
+                 tmp_suffix: str = ".tmp") -> Path:
     """Call ``write(tmp)`` on a temporary name beside ``path``, then rename it to ``path``:
     a failure leaves no partial file (the parent directory is created).
+
+    The one temp-file-and-rename writer of flowup (artifacts, sidecars, tables, JSON, the
+    DEM data file). The temporary name is ``.NAME.PID`` + ``tmp_suffix`` in the same
+    directory, so the rename is atomic on one file system.
 
     Examples
     --------
@@ -151,7 +156,7 @@ def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any]) -> Path:
     """
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
+    tmp = final.with_name(f".{final.name}.{os.getpid()}{tmp_suffix}")
     try:
         write(tmp)
         os.replace(tmp, final)
@@ -191,13 +196,12 @@ def write_artifact(
         The final path.
     """
     final = Path(path)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp.h5")
     prov = dict(provenance_attrs) if provenance_attrs is not None else provenance()
     missing = [k for k in PROVENANCE_KEYS if k not in prov]
     if missing:
         raise ArtifactError(f"{final}: provenance lacks {missing}")
-    try:
+
+    def write(tmp: Path) -> None:
         with h5py.File(tmp, "w") as h5:
             for key, value in {**prov, **dict(attrs or {})}.items():
                 h5.attrs[key] = _as_attr(value)
@@ -226,11 +230,8 @@ def write_artifact(
                 grp = h5.require_group(gname)
                 for key, value in gat.items():
                     grp.attrs[key] = _as_attr(value)
-        os.replace(tmp, final)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return final
+
+    return write_atomic(final, write, tmp_suffix=".tmp.h5")
 
 
 def _unreadable(path: Path, exc: Exception) -> str:

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from flowup.io import ArtifactError
+from flowup.io import ArtifactError, write_atomic
 
 os.environ.setdefault("HDF5_USE_FILE_LOCKING", "FALSE")
 
@@ -46,32 +46,6 @@ VELOCITY_FACES = ("velocity/x", "velocity/y", "velocity/z")
 
 
 # --- numerics (pure) -----------------------------------------------------------------------
-def cell_centred_velocity(vx: np.ndarray, vy: np.ndarray, vz: np.ndarray) -> np.ndarray:
-    """Cell-centred velocity from MAC face values.
-
-    Parameters
-    ----------
-    vx, vy, vz : numpy.ndarray
-        Face velocities, m/s, shapes (nx+1, ny, nz), (nx, ny+1, nz), (nx, ny, nz+1).
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (nx, ny, nz, 3), m/s: the mean of the two faces of each cell per component.
-    """
-    vx, vy, vz = (np.asarray(v, dtype=float) for v in (vx, vy, vz))
-    nx, ny, nz = vx.shape[0] - 1, vy.shape[1] - 1, vz.shape[2] - 1
-    expected = ((nx + 1, ny, nz), (nx, ny + 1, nz), (nx, ny, nz + 1))
-    if (vx.shape, vy.shape, vz.shape) != expected:
-        raise ValueError(
-            f"staggered shapes {vx.shape}, {vy.shape}, {vz.shape} do not match a "
-            f"({nx}, {ny}, {nz}) grid (expected {expected})"
-        )
-    out = np.empty((nx, ny, nz, 3))
-    out[..., 0] = 0.5 * (vx[:-1] + vx[1:])
-    out[..., 1] = 0.5 * (vy[:, :-1] + vy[:, 1:])
-    out[..., 2] = 0.5 * (vz[:, :, :-1] + vz[:, :, 1:])
-    return out
 
 
 def paraview_order(a: np.ndarray) -> np.ndarray:
@@ -272,8 +246,7 @@ def particles_xdmf(h5_path: str | os.PathLike) -> str:
 
 
 def _write_sidecar(viz_path: Path, datasets: Mapping[str, tuple[np.ndarray, str]]) -> None:
-    tmp = viz_path.with_name(f".{viz_path.name}.{os.getpid()}.tmp.h5")
-    try:
+    def write(tmp: Path) -> None:
         with h5py.File(tmp, "w") as h5:
             h5.attrs["note"] = (
                 "ParaView sidecar written by flowup.viz: cell arrays in [iz, iy, ix] order; "
@@ -283,10 +256,8 @@ def _write_sidecar(viz_path: Path, datasets: Mapping[str, tuple[np.ndarray, str]
                 kw = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
                 d = h5.create_dataset(name, data=arr, **kw)
                 d.attrs["units"] = units
-        os.replace(tmp, viz_path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+
+    write_atomic(viz_path, write, tmp_suffix=".tmp.h5")
 
 
 def _voxel_meta(h5: h5py.File, shape: tuple[int, ...]) -> tuple[float, np.ndarray]:
@@ -338,6 +309,8 @@ def write_flow_viewable(h5_path: str | os.PathLike) -> Path:
         if missing:
             raise ArtifactError(f"{p}: not a Stokes artifact (missing {missing})")
         pressure = np.asarray(h5["pressure"][()], dtype=float)
+        from flowup.flow.solver import cell_centred_velocity  # scipy only when needed
+
         vel = cell_centred_velocity(*(h5[v][()] for v in VELOCITY_FACES))
         if vel.shape[:3] != pressure.shape:
             raise ArtifactError(f"{p}: pressure {pressure.shape} and velocity grid "

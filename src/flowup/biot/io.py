@@ -27,7 +27,7 @@ import numpy as np
 
 from flowup.biot.solver import SERIES_UNITS, BiotResult, metrics
 from flowup.io import provenance as _provenance
-from flowup.io import read_artifact, write_artifact
+from flowup.io import read_artifact, write_artifact, write_atomic
 
 _METRIC_UNITS = {
     "t_at": "s",
@@ -117,16 +117,8 @@ def write_metrics(
                            "alpha_ck": result.permeability.get("exponent"),
                            "provenance": dict(provenance) if provenance is not None
                            else _provenance()}
-    path = Path(json_path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(json.dumps(obj, indent=2, default=str))
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    text = json.dumps(obj, indent=2, default=str)
+    return write_atomic(json_path, lambda tmp: tmp.write_text(text))
 
 
 def read_result(path: str | os.PathLike) -> dict[str, Any]:

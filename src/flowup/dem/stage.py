@@ -26,7 +26,7 @@ from flowup.dem import liggghts as lg
 from flowup.dem.packing import Packing, generate_packing
 from flowup.dem.removal import nested_removal_sets
 from flowup.dem.snapshot import Snapshot, read_snapshot, write_snapshot
-from flowup.io import provenance, read_artifact, write_artifact
+from flowup.io import provenance, read_artifact, write_artifact, write_atomic
 
 log = logging.getLogger("flowup.dem")
 
@@ -141,11 +141,8 @@ def make_packing(dem: Mapping[str, Any]) -> Packing:
 def write_packing(path: str | os.PathLike, dem: Mapping[str, Any]) -> Packing:
     """Write the LIGGGHTS data file of the case's packing (atomically); return the packing."""
     pk = make_packing(dem)
-    final = Path(path)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
-    tmp.write_text(dk.data_file(pk.positions, pk.radii, dem["density"], pk.box_lo, pk.box_hi))
-    os.replace(tmp, final)
+    text = dk.data_file(pk.positions, pk.radii, dem["density"], pk.box_lo, pk.box_hi)
+    write_atomic(path, lambda tmp: tmp.write_text(text))
     return pk
 
 

@@ -21,13 +21,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import resource
 import sys
 import time
 from typing import Any
 
 import numpy as np
 
+from flowup.flow.memory import peak_rss_mb
 from flowup.imaging import (
     FORMATS,
     ImageError,
@@ -91,11 +91,6 @@ def build_parser() -> argparse.ArgumentParser:
                      help="fail early when the solver's memory estimate exceeds this")
     sol.add_argument("--quiet", action="store_true", help="no solver progress on stderr")
     return p
-
-
-def _peak_memory_mb() -> float:
-    # ru_maxrss is in KiB on Linux
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
 def _finite(x: Any) -> Any:
@@ -314,7 +309,7 @@ def main(argv: list[str] | None = None) -> int:
         boundary=args.boundary,
         **extra,
         seconds=time.perf_counter() - t0,
-        peak_memory_mb=_peak_memory_mb(),
+        peak_memory_mb=peak_rss_mb(),
     )
     if args.json:
         print(json.dumps(_finite(out), allow_nan=False))

@@ -29,7 +29,7 @@ import numpy as np
 
 from flowup.flow.solver import StokesResult
 from flowup.flow.summary import FlowSlice, StokesSummary, summarize
-from flowup.io import ArtifactError, read_artifact, write_artifact
+from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
 
 _AXES = ("x", "y", "z")
 _CONVENTION = (
@@ -268,22 +268,19 @@ def keep_fields(source: str | os.PathLike, target: str | os.PathLike) -> str:
 
     if not Path(source).is_file():
         raise ArtifactError(f"{source}: artifact does not exist")
-    target = Path(target)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-    try:
+    how = []
+
+    def link_or_copy(tmp: Path) -> None:
         tmp.unlink(missing_ok=True)
         try:
             os.link(source, tmp)
-            how = "hard link"
+            how.append("hard link")
         except OSError:
             shutil.copy2(source, tmp)
-            how = "copy"
-        os.replace(tmp, target)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return how
+            how.append("copy")
+
+    write_atomic(target, link_or_copy)
+    return how[-1]
 
 
 def _full_result(art) -> StokesResult:

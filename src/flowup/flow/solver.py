@@ -6,10 +6,8 @@ See :mod:`flowup.flow.mac` for the grid and discretisation conventions and
 
 from __future__ import annotations
 
-import os
-import resource
-import threading
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -22,6 +20,7 @@ except ImportError:  # pragma: no cover
     _sparsetools = None
 
 from flowup.flow import krylov, mac
+from flowup.flow.memory import PeakRSS
 from flowup.flow.precond import PRECOND_DEFAULTS, BlockPreconditioner
 
 Log = Callable[[str], object] | None
@@ -143,64 +142,6 @@ class StokesResult:
 # --------------------------------------------------------------------------- helpers
 
 
-class _PeakRSS:
-    """Samples the resident set size of this process in a background thread."""
-
-    def __init__(self, interval: float = 0.05):
-        self.interval = interval
-        self.peak = 0
-        self.phase = "start"
-        self.phase_peak: dict[str, float] = {}
-        self._stop = threading.Event()
-        self._page = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
-        self._thread: threading.Thread | None = None
-
-    def _rss(self) -> int:
-        try:
-            with open("/proc/self/statm") as f:
-                return int(f.read().split()[1]) * self._page
-        except (OSError, ValueError, IndexError):
-            return 0
-
-    def _sample(self) -> None:
-        rss = self._rss()
-        self.peak = max(self.peak, rss)
-        mb = rss / 2**20
-        if mb > self.phase_peak.get(self.phase, 0.0):
-            self.phase_peak[self.phase] = mb
-
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            self._sample()
-            self._stop.wait(self.interval)
-
-    def mark(self, phase: str) -> None:
-        """Start attributing samples to ``phase``."""
-        self._sample()
-        self.phase = phase
-        self._sample()
-
-    def summary(self) -> str:
-        return ", ".join(f"{k} {v:.0f} MB" for k, v in self.phase_peak.items())
-
-    def __enter__(self) -> _PeakRSS:
-        self.peak = self._rss()
-        if self.peak:
-            self._thread = threading.Thread(target=self._run, daemon=True)
-            self._thread.start()
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join()
-        self.peak = max(self.peak, self._rss())
-
-    @property
-    def mb(self) -> float:
-        return self.peak / 2**20 if self.peak else float("nan")
-
-
 def count_unknowns(fluid: np.ndarray, axis: int | None = 0) -> int:
     """Upper bound of the number of unknowns (velocity + pressure) for ``fluid``.
 
@@ -296,7 +237,7 @@ class _Outcome:
 
 def _solve_system(system: mac.MacSystem, rhs: np.ndarray, tol: float, opts: dict,
                   pre_opts: dict, log: Log, pc: BlockPreconditioner | None = None,
-                  rss: _PeakRSS | None = None,
+                  rss: PeakRSS | None = None,
                   ) -> tuple[_Outcome, BlockPreconditioner | None]:
     """Solve ``K x = rhs`` with fallbacks; never raises on non-convergence."""
     n = system.n
@@ -511,7 +452,7 @@ def solve_stokes(
     f = _validate(fluid, axis, voxel_size, viscosity, inflow_velocity, "inflow_velocity")
     opts, pre = _split_options(dict(solver_options))
     _check_memory(f, axis, mem_limit_mb, log)
-    with _PeakRSS() as rss:
+    with PeakRSS() as rss:
         t = time.perf_counter()
         rss.mark("assembly")
         system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"])
@@ -614,7 +555,7 @@ def solve_periodic(
     f = _validate(fluid, axis, voxel_size, viscosity, body_force, "body_force")
     opts, pre = _split_options(dict(solver_options))
     _check_memory(f, None, mem_limit_mb, log)
-    with _PeakRSS() as rss:
+    with PeakRSS() as rss:
         system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"])
         t_asm = time.perf_counter() - t0
         out, _ = _solve_system(system, mac.periodic_rhs(system, axis), tol, opts, pre, log)
@@ -653,7 +594,7 @@ def permeability_periodic(
     system = None
     for j in range(3):
         t0 = time.perf_counter()
-        with _PeakRSS() as rss:
+        with PeakRSS() as rss:
             if system is None:
                 system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"])
             if log is not None:
@@ -671,17 +612,54 @@ def permeability_periodic(
     return K, tuple(results)  # type: ignore[return-value]
 
 
-def cell_centred_velocity(result: StokesResult) -> np.ndarray:
-    """Cell-centre velocity ``(nx, ny, nz, 3)`` [m/s]: the mean of each cell's two faces
-    per component (for viewing; the staggered field is the solution)."""
-    u = result.velocity
-    out = np.empty(u[0].shape[:0] + tuple(np.asarray(result.pressure).shape) + (3,))
-    for d in range(3):
-        a = np.moveaxis(u[d], d, 0)
-        out[..., d] = np.moveaxis(0.5 * (a[1:] + a[:-1]), 0, d)
+def cell_centred_velocity(vx: np.ndarray | StokesResult, vy: np.ndarray | None = None,
+                          vz: np.ndarray | None = None) -> np.ndarray:
+    """Cell-centred velocity from MAC face values (for viewing and the flow summaries; the
+    staggered field is the solution).
+
+    Parameters
+    ----------
+    vx, vy, vz : numpy.ndarray
+        Face velocities, m/s, shapes (nx+1, ny, nz), (nx, ny+1, nz), (nx, ny, nz+1), as in
+        :attr:`StokesResult.velocity` (``cell_centred_velocity(*result.velocity)``).
+        Passing a :class:`StokesResult` alone is deprecated.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (nx, ny, nz, 3), m/s: the mean of the two faces of each cell per component.
+
+    Raises
+    ------
+    ValueError
+        If the three shapes are not the faces of one grid.
+
+    Examples
+    --------
+    Two cells along x with face values 0, 1, 2 m/s and a uniform 4 m/s along z:
+
+    >>> import numpy as np
+    >>> vx = np.array([0.0, 1.0, 2.0]).reshape(3, 1, 1)
+    >>> vy = np.zeros((2, 2, 1))
+    >>> vz = np.full((2, 1, 2), 4.0)
+    >>> cell_centred_velocity(vx, vy, vz)[:, 0, 0]
+    array([[0.5, 0. , 4. ],
+           [1.5, 0. , 4. ]])
+    """
+    if vy is None and vz is None and hasattr(vx, "velocity"):
+        warnings.warn("cell_centred_velocity(result) is deprecated; pass the face arrays: "
+                      "cell_centred_velocity(*result.velocity)", FutureWarning, stacklevel=2)
+        vx, vy, vz = vx.velocity
+    vx, vy, vz = (np.asarray(v, dtype=float) for v in (vx, vy, vz))
+    nx, ny, nz = vx.shape[0] - 1, vy.shape[1] - 1, vz.shape[2] - 1
+    expected = ((nx + 1, ny, nz), (nx, ny + 1, nz), (nx, ny, nz + 1))
+    if (vx.shape, vy.shape, vz.shape) != expected:
+        raise ValueError(
+            f"staggered shapes {vx.shape}, {vy.shape}, {vz.shape} do not match a "
+            f"({nx}, {ny}, {nz}) grid (expected {expected})"
+        )
+    out = np.empty((nx, ny, nz, 3))
+    out[..., 0] = 0.5 * (vx[:-1] + vx[1:])
+    out[..., 1] = 0.5 * (vy[:, :-1] + vy[:, 1:])
+    out[..., 2] = 0.5 * (vz[:, :, :-1] + vz[:, :, 1:])
     return out
-
-
-def peak_rss_mb() -> float:
-    """Peak resident memory of this process so far [MB] (``getrusage``)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
