@@ -297,6 +297,20 @@ def load_study(study: str | os.PathLike | Mapping[str, Any]) -> Study:
     ------
     StudyError
         Naming the file and the offending key.
+
+    Examples
+    --------
+    The paper's Example 6.1 with alpha_CK = 7 (shipped with the package) reproduces its
+    Table 3 row: ||u||_inf = 0.9784 mm and ||p||_inf = 625.0 kPa at t = 3 s, T_eq = 8.59 s:
+
+    >>> from flowup.biot.solver import metrics
+    >>> from flowup.data import biot_examples_dir
+    >>> study = load_study(biot_examples_dir() / "ex61_ck7.yaml")
+    >>> study.name, study.params.n_cells
+    ('ex61_ck7', 50)
+    >>> m = metrics(study.run())
+    >>> round(m["u_inf_mm"], 4), round(m["p_inf_kpa"], 1), m["T_eq"]
+    (0.9784, 625.0, 8.59)
     """
     path: Path | None = None
     if isinstance(study, Mapping):

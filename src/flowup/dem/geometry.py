@@ -129,6 +129,19 @@ def solid_volume(positions: np.ndarray, radii: np.ndarray, box_lo: np.ndarray,
         Radii, m.
     box_lo, box_hi : array (3,)
         Inner faces of the walls, m.
+
+    Examples
+    --------
+    Three spheres of radius 1 mm in a 4 mm cube: two 1 mm apart share a lens of
+    5 pi r^3 / 12 (counted once), the third is centred on the wall z = 0 (half of it is
+    outside the box):
+
+    >>> import numpy as np
+    >>> r = 1e-3
+    >>> centres = np.array([[1.5e-3, 2e-3, 2e-3], [2.5e-3, 2e-3, 2e-3], [2e-3, 2e-3, 0.0]])
+    >>> sv = solid_volume(centres, np.full(3, r), np.zeros(3), np.full(3, 4e-3))
+    >>> round(sv.union_volume / (np.pi * r**3), 6), round(3 * 4 / 3 - 5 / 12 - 2 / 3, 6)
+    (2.916667, 2.916667)
     """
     pos = np.asarray(positions, float)
     rad = np.asarray(radii, float)

@@ -410,6 +410,19 @@ def fit_carman_kozeny(
     Returns
     -------
     CKFit
+
+    Examples
+    --------
+    Conductivities that follow ``K = 2e-6 eta^5.5`` exactly give back the law, and the
+    normalized fit at eta0 = 0.35 the same exponent with ``C2 = C1 eta0^alpha1``:
+
+    >>> import numpy as np
+    >>> eta = np.array([0.33, 0.35, 0.37, 0.39])
+    >>> fit = fit_carman_kozeny(eta, 2e-6 * eta**5.5, eta0=0.35)
+    >>> round(fit.alpha1, 6), round(fit.C1 / 2e-6, 6), round(fit.alpha2, 6)
+    (5.5, 1.0, 5.5)
+    >>> round(fit.C2 / (2e-6 * 0.35**5.5), 6), fit.raw.r2
+    (1.0, 1.0)
     """
     k = mean_diagonal(K)
     eta = np.asarray(porosity, dtype=float).ravel()

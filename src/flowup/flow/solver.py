@@ -447,6 +447,21 @@ def solve_stokes(
     StokesResult
         ``converged`` is False (with the best residual reached) if every attempt failed;
         the function never raises because of non-convergence.
+
+    Examples
+    --------
+    Flow along x through an open 16 x 8 x 8 box (a square duct: the domain walls are
+    no-slip), water-like viscosity, 10 um voxels. The solve converges to the requested
+    true residual and carries the same flux through every cross-section:
+
+    >>> import numpy as np
+    >>> fluid = np.ones((16, 8, 8), dtype=bool)
+    >>> r = solve_stokes(fluid, 0, voxel_size=1e-5, viscosity=1e-3, inflow_velocity=1e-3)
+    >>> bool(r.converged), bool(r.residual <= 1e-8), r.pressure.shape
+    (True, True, (16, 8, 8))
+    >>> flux = r.velocity[0].sum(axis=(1, 2))  # 17 face planes normal to x
+    >>> bool(np.allclose(flux, flux[0], rtol=1e-6))
+    True
     """
     t0 = time.perf_counter()
     f = _validate(fluid, axis, voxel_size, viscosity, inflow_velocity, "inflow_velocity")
@@ -585,6 +600,22 @@ def permeability_periodic(
         (not symmetrised).
     results : tuple of 3 StokesResult
         The solves for forces along x, y, z.
+
+    Examples
+    --------
+    A periodic plane slit, n = 8 fluid cells across z and one solid layer: the discrete
+    solution is the plane Poiseuille parabola with the walls half a cell beyond the last
+    faces, so ``K_xx mu / h^2 = n^2/12 (1 + 2/n^2) n/(n + 1) = 44/9`` exactly (the last
+    factor is the fluid fraction of the cell); no flow across the slit:
+
+    >>> import numpy as np
+    >>> fluid = np.ones((2, 2, 9), dtype=bool)
+    >>> fluid[:, :, 8] = False
+    >>> K, _ = permeability_periodic(fluid, voxel_size=1e-5, viscosity=1e-3)
+    >>> round(float(K[0, 0] * 1e-3 / 1e-5**2), 6), round(44 / 9, 6)
+    (4.888889, 4.888889)
+    >>> bool(abs(K[2, 2]) < 1e-12 * K[0, 0])
+    True
     """
     f = _validate(fluid, 0, voxel_size, viscosity, 1.0, "body_force")
     opts, pre = _split_options(dict(solver_options))

@@ -181,6 +181,20 @@ def voxelize(positions: ArrayLike, radii: ArrayLike, grid: VoxelGrid) -> np.ndar
     -------
     numpy.ndarray of bool, shape ``grid.shape``
         True for solid cells. A centre exactly on a sphere surface counts as solid.
+
+    Examples
+    --------
+    One sphere of radius 0.3 mm in the middle of a 1 mm box on a 10^3 grid (6 voxels per
+    diameter): 136 cell centres fall inside it, so the grid porosity is 0.864 where the
+    exact one is 1 - 4/3 pi 0.3^3 = 0.887 (rule I at this resolution):
+
+    >>> import numpy as np
+    >>> grid = voxel_grid([0, 0, 0], [1e-3, 1e-3, 1e-3], 10)
+    >>> grid.shape, grid.voxel_size
+    ((10, 10, 10), 0.0001)
+    >>> solid = voxelize([[5e-4, 5e-4, 5e-4]], [3e-4], grid)
+    >>> int(solid.sum()), round(1 - float(solid.mean()), 3)
+    (136, 0.864)
     """
     pos = np.asarray(positions, dtype=float).reshape(-1, 3)
     rad = np.asarray(radii, dtype=float).reshape(-1)

@@ -311,6 +311,24 @@ def upscale(solves: Iterable[SolveFields], inset: float = 0.09) -> Upscaled:
         order, so a generator that reads one solve at a time keeps only one in memory.
     inset : float
         ``p3`` (``upscale.inset``).
+
+    Examples
+    --------
+    The 16 x 8 x 8 duct of :func:`flowup.flow.solve_stokes` upscaled without inset: K_xx
+    is 6.5 % above the fully developed duct, 0.0351443 (8 h)^2 / mu. That is mostly the
+    8-cell MAC discretisation (the periodic 8-cell duct is +5.9 %), the rest the entrance
+    region of the inflow profile; only K_xx is determined by one solve:
+
+    >>> import numpy as np
+    >>> from flowup.flow import solve_stokes
+    >>> fluid = np.ones((16, 8, 8), dtype=bool)
+    >>> r = solve_stokes(fluid, 0, voxel_size=1e-5, viscosity=1e-3, inflow_velocity=1e-3)
+    >>> up = upscale([SolveFields(r.pressure, r.velocity, fluid, axis=0, voxel_size=1e-5)],
+    ...              inset=0.0)
+    >>> round(float(up.K_diag[0] / (0.0351443 * (8e-5) ** 2 / 1e-3)), 3)
+    1.065
+    >>> bool(np.isnan(up.K_diag[1]))
+    True
     """
     def averages(s: SolveFields, box: tuple[slice, slice, slice]) -> DarcyAverages:
         # the sample's inset box in the padded domain: shifted by the pad along the axis

@@ -88,6 +88,14 @@ def richardson(coarse: np.ndarray, fine: np.ndarray, ratio: float, order: float,
     Returns
     -------
     RichardsonEstimate
+
+    Examples
+    --------
+    A second-order quantity ``K_h = 1 + 4 h^2`` at h = 0.1 and 0.05 extrapolates to 1:
+
+    >>> est = richardson(1.04, 1.01, ratio=2.0, order=2)
+    >>> round(float(est.extrapolated), 12), round(float(est.error_fine), 12)
+    (1.0, -0.01)
     """
     c = np.array(coarse, dtype=float)
     f = np.array(fine, dtype=float)
