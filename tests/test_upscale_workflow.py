@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from _wfutil import copy_workflow, snakemake, tiny_config
 
-from flowup.io import provenance, read_artifact, write_artifact
+from flowup.dem.snapshot import Snapshot, write_snapshot
+from flowup.io import provenance, read_artifact
 
 pytestmark = pytest.mark.integration
 
@@ -22,13 +23,14 @@ def _snapshot(path, seed, load, branch, height=0.96):
     n = 150
     radii = 1.2e-4 * 2.0 ** rng.random(n)
     pos = rng.random((n, 3)) * box_hi
-    write_artifact(
-        path,
-        {"positions": (pos, "m"), "radii": (radii, "m"), "box_lo": (np.zeros(3), "m"),
-         "box_hi": (box_hi, "m"), "load_kpa": (float(load), "kPa"), "porosity": (0.5, "1")},
-        attrs={"branch": branch, "removal_set": 0},
-        provenance_attrs=provenance(case="A"),
+    walls = np.column_stack([np.zeros(3), box_hi]).reshape(-1)
+    snap = Snapshot(
+        ids=np.arange(1, n + 1), positions=pos, radii=radii, wall_positions=walls,
+        wall_stress=np.zeros(6), target_stress=load * 1e3, load_kpa=float(load),
+        kinetic_energy=0.0, unbalanced_force_ratio=0.0, steps=1, step=1, level=1,
+        attrs={"branch": branch, "removal_set": 0, "snap": "01"},
     )
+    write_snapshot(path, snap, provenance(case="A"))
 
 
 @pytest.fixture(scope="module")

@@ -15,7 +15,7 @@ Root attributes: ``branch`` (L/U), ``snap``, ``stage`` (hydrostatic | oedometric
 plus provenance.
 
 :func:`read_snapshot` is the one reader of these files: the pore and flow stages (rule-I
-voxelization, the sub-voxel boundary) and ``flowup permeability --spheres`` use it too.
+voxelization, the sub-voxel boundary) and ``flowup permeability SNAPSHOT.h5 --grid N`` use it.
 """
 
 from __future__ import annotations
