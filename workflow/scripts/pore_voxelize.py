@@ -2,9 +2,10 @@
 
 import time
 
+from flowup.dem.snapshot import read_snapshot
 from flowup.io import provenance
 from flowup.pore import voxel_grid, voxelize
-from flowup.pore.io import read_snapshot, write_solid
+from flowup.pore.io import write_solid
 from flowup.viz import write_stage_viewables
 from flowup.workflow_log import script_log
 

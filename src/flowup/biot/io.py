@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from flowup.biot.solver import SERIES_UNITS, BiotResult, metrics
-from flowup.io import ArtifactError, read_artifact, write_artifact
+from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
 from flowup.io import provenance as _provenance
 
 _METRIC_UNITS = {
@@ -118,16 +118,8 @@ def write_metrics(
                            "alpha_ck": result.permeability.get("exponent"),
                            "provenance": dict(provenance) if provenance is not None
                            else _provenance()}
-    path = Path(json_path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        tmp.write_text(json.dumps(obj, indent=2, default=str))
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-    return path
+    text = json.dumps(obj, indent=2, default=str)
+    return write_atomic(json_path, lambda tmp: tmp.write_text(text))
 
 
 @dataclass(frozen=True)
