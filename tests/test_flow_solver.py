@@ -193,24 +193,49 @@ def test_krylov_methods_agree(packing):
         assert np.abs(x - xs[0]).max() <= 1e-7 * np.abs(xs[0]).max()
 
 
-def test_defaults_match_legacy_and_superlu(packing):
-    """Issue 13: the faster default solver path (filtered velocity AMG, fused products)
-    gives the legacy path's and SuperLU's solution and K to ~1e-6."""
-    from flowup.flow.solver import LEGACY_OPTIONS
+@pytest.mark.parametrize("axis", [0, 2])
+def test_defaults_match_legacy_and_superlu(packing, axis):
+    """Issue 13: the faster default solver paths (filtered velocity AMG, fused products;
+    cycles without pre-smoothing) give the legacy path's and SuperLU's solution and K to
+    1e-6, and to within the tolerance of each other."""
+    from flowup.flow.solver import LEGACY_OPTIONS, PREVIOUS_OPTIONS
 
-    new = solve_stokes(packing, 0)
-    old = solve_stokes(packing, 0, **LEGACY_OPTIONS)
-    assert new.converged and old.converged
+    fluid = packing if axis == 0 else geo.inflow_domain(
+        geo.overlapping_spheres(18, porosity=0.33, mean_diameter=5.0, seed=11), axis, 2)
+    runs = {name: solve_stokes(fluid, axis, **o) for name, o in
+            (("new", {}), ("previous", PREVIOUS_OPTIONS), ("legacy", LEGACY_OPTIONS))}
+    new = runs["new"]
+    assert all(r.converged and r.residual <= 1e-8 for r in runs.values())
     assert new.attempts[0].startswith("bicgstab") and len(new.attempts) == 1
-    s = mac.assemble(packing, 0)
+    s = mac.assemble(fluid, axis)
     p, vel = mac.unpack(s, spla.splu(s.to_csr().tocsc(), permc_spec="COLAMD").solve(s.rhs))
     lu = type(new)(**{**new.__dict__, "pressure": p, "velocity": vel})
     k_lu = simple_kappa(lu)
-    for r in (new, old):
+    for r in runs.values():
         assert simple_kappa(r) == pytest.approx(k_lu, rel=1e-6)
         assert np.nanmax(np.abs(r.pressure - p)) <= 1e-6 * np.nanmax(np.abs(p))
         for d in range(3):
             assert np.abs(r.velocity[d] - vel[d]).max() <= 1e-6 * np.abs(vel[0]).max()
+        assert simple_kappa(r) == pytest.approx(simple_kappa(new), rel=1e-7)
+
+
+def test_cycle_without_presmoothing_is_linear_and_checked(packing):
+    """The (0, 2) cycles are fixed linear operators (as GMRES and BiCGStab assume), and a
+    bad sweep pair is rejected with the option's name."""
+    from flowup.flow.precond import BlockPreconditioner
+
+    s = mac.assemble(packing, 0)
+    pc = BlockPreconditioner.build(s)
+    assert (pc.velocity[0].presweeps, pc.velocity[0].sweeps) == (0, 2)
+    assert (pc.pressure.presweeps, pc.pressure.sweeps) == (0, 2)
+    rng = np.random.default_rng(3)
+    a, b = rng.standard_normal((2, s.n))
+    lhs = pc(2.0 * a - 3.0 * b)
+    rhs = 2.0 * pc(a) - 3.0 * pc(b)
+    assert np.abs(lhs - rhs).max() <= 1e-5 * np.abs(rhs).max()  # float32 hierarchy
+    for bad in ((1,), (0, 0), "ab"):
+        with pytest.raises(ValueError, match="velocity_sweeps"):
+            BlockPreconditioner.build(s, velocity_sweeps=bad)
 
 
 @pytest.mark.parametrize("axis", [0, None])

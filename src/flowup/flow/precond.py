@@ -44,6 +44,13 @@ PRECOND_DEFAULTS: dict = {
     "pressure_cycles": 1,
     "velocity_cycle": "V",  # "V" or "W"
     "pressure_cycle": "W",  # W: ~40 % fewer iterations at N >= 140 for +25 % per cycle
+    # Gauss-Seidel sweeps (before, after) the coarse correction of the cycles applied in
+    # the Krylov iteration. (0, 2): no pre-smoothing, so no residual product per level
+    # (the restriction acts on the right-hand side itself), two backward sweeps after;
+    # cheaper per cycle than the symmetric (1, 1) and no more iterations (docs/flow.md).
+    # W = diag(A^-1 1) is always computed with the symmetric (1, 1) cycle (CG needs it).
+    "velocity_sweeps": (0, 2),
+    "pressure_sweeps": (0, 2),
     "float32": True,
     "share_fine": True,  # velocity AMG smooths on the system's float64 blocks (no copy)
     "store_prolongation": False,  # True: keep P in CSR besides R (before issue 13)
@@ -107,8 +114,10 @@ class BlockPreconditioner:
                              store_prolongation=bool(opts["store_prolongation"]),
                              **opts["pressure_amg"])
         pre.cycle = opts["pressure_cycle"]
+        pre.presweeps, pre.sweeps = _sweeps(opts["pressure_sweeps"], "pressure_sweeps")
         for c in vel:
             c.cycle = opts["velocity_cycle"]
+            c.presweeps, c.sweeps = _sweeps(opts["velocity_sweeps"], "velocity_sweeps")
         timings["pressure_amg"] = time.perf_counter() - t
         if log is not None:
             log(f"Schur ({opts['schur']}): {timings['schur_matrix']:.2f} s; AMG p: "
@@ -185,6 +194,17 @@ class BlockPreconditioner:
             o += m
         zp *= -1.0
         return out
+
+
+def _sweeps(value, name: str) -> tuple[int, int]:
+    """``(before, after)`` Gauss-Seidel sweeps of a cycle, checked."""
+    try:
+        before, after = (int(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a pair (before, after), got {value!r}") from None
+    if before < 0 or after < 1:
+        raise ValueError(f"{name} needs before >= 0 and after >= 1, got {value!r}")
+    return before, after
 
 
 def schur_matrix(system: MacSystem, W: np.ndarray) -> sp.csr_matrix:

@@ -49,6 +49,16 @@ LEGACY_OPTIONS: dict = {
     "fused_matvec": False,
     "velocity_amg": {"method": "sa"},
     "store_prolongation": True,
+    "velocity_sweeps": (1, 1),
+    "pressure_sweeps": (1, 1),
+}
+
+#: solver options that reproduce the defaults of the first issue-13 step (filtered
+#: velocity AMG, R = P^T only, fused product) with the symmetric V(1,1)/W(1,1) cycles,
+#: before the cycles lost their pre-smoothing (benchmarks, equivalence test)
+PREVIOUS_OPTIONS: dict = {
+    "velocity_sweeps": (1, 1),
+    "pressure_sweeps": (1, 1),
 }
 
 #: bytes per unknown and per grid cell for :func:`estimate_memory_bytes` (measured on
