@@ -1,12 +1,18 @@
 """Benchmark of the MAC Stokes solver on random overlapping-sphere packings.
 
-Every size is solved twice in the same process, on the same system: with the legacy
-configuration (``flowup.flow.solver.LEGACY_OPTIONS``, the solver before issue 13) and with
-the current defaults; the ``ratio`` line gives new / legacy for the wall and CPU time and
-the peak memory, the permeability proxy ``K`` (superficial velocity over the mean pressure
+Every size is solved three times in the same run, on the same geometry: with the legacy
+configuration (``flowup.flow.solver.LEGACY_OPTIONS``, the solver before issue 13), with the
+first issue-13 defaults (``PREVIOUS_OPTIONS``: symmetric V(1,1)/W(1,1) cycles) and with the
+current defaults (``new``: cycles without pre-smoothing). The ``ratio`` lines give each
+configuration against legacy and new against previous, for the wall and CPU time and the
+peak memory, the permeability proxy ``K`` (superficial velocity over the mean pressure
 gradient) of both and the largest relative difference of the two solutions (pressure and
-velocity, against their max norms). Each solve runs in a forked child process, so that
-its peak RSS is its own. ``--only new|legacy`` runs one of them.
+velocity, against their max norms). Each solve runs in a forked child process that writes
+its fields to a temporary file, so that its peak RSS is its own (the parent holds no
+solution while a child runs). ``--only`` runs a subset.
+
+``--fluid PATH`` solves a pore-stage flow domain (``fluid_{snap}_{axis}.h5``, e.g. the
+paper-size domains of case A) along its own axis instead of the synthetic packings.
 
 Geometry: overlapping spheres (porosity 0.38, mean diameter 8.5 voxels, +-10 %), padded
 with round(0.05 N) fluid layers on the inlet side and reduced to inlet-connected fluid
@@ -21,6 +27,8 @@ Run (shared machine: one thread, nice'd)::
     OMP_NUM_THREADS=1 nice .venv/bin/python benchmarks/bench_stokes.py            # 40 64 100
     OMP_NUM_THREADS=1 nice .venv/bin/python benchmarks/bench_stokes.py --big      # + 200
     OMP_NUM_THREADS=1 nice .venv/bin/python benchmarks/bench_stokes.py --sizes 64 --log
+    OMP_NUM_THREADS=1 flock /tmp/flowup-heavy.lock .venv/bin/python \
+        benchmarks/bench_stokes.py --fluid results/A/pore/fluid_01_x.h5        # paper size
 
 The load average (``os.getloadavg``) is printed before and after every solve: timings on
 a loaded machine are upper bounds, the ratios in the same run are the fairer figures.
@@ -32,6 +40,7 @@ import argparse
 import multiprocessing as mp
 import os
 import sys
+import tempfile
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -40,7 +49,9 @@ import numpy as np  # noqa: E402
 
 from flowup.flow import estimate_memory_bytes, solve_stokes  # noqa: E402
 from flowup.flow import geometries as geo  # noqa: E402
-from flowup.flow.solver import LEGACY_OPTIONS, peak_rss_mb  # noqa: E402
+from flowup.flow.solver import LEGACY_OPTIONS, PREVIOUS_OPTIONS, peak_rss_mb  # noqa: E402
+
+CONFIGS = {"legacy": LEGACY_OPTIONS, "previous": PREVIOUS_OPTIONS, "new": {}}
 
 
 def packing(n: int, seed: int, axis: int) -> np.ndarray:
@@ -71,26 +82,40 @@ def _darcy_k(res) -> float:
     return float(0.5 * (u[1:] + u[:-1]).mean() / dp)
 
 
-def _solve(fluid, axis, opts, log, conn) -> None:
+def _solve(fluid, axis, opts, log, tol, fields_path, conn) -> None:
     """One solve in a forked child process (so that each configuration's peak RSS is its
-    own); sends back the figures and the solution."""
+    own); sends back the figures and writes the solution to ``fields_path``."""
     t0 = time.perf_counter()
     c0 = time.process_time()
-    res = solve_stokes(fluid, axis, log=(lambda s: print("   ", s, flush=True))
+    res = solve_stokes(fluid, axis, tol=tol, log=(lambda s: print("   ", s, flush=True))
                        if log else None, **opts)
     total = time.perf_counter() - t0
     cpu = time.process_time() - c0
+    np.savez(fields_path, res.pressure, *res.velocity)
     conn.send({"total": total, "cpu": cpu, "n": res.n_unknowns, "it": res.iterations,
                "timings": res.timings, "residual": res.residual, "peak": res.peak_memory_mb,
                "method": res.method, "converged": res.converged, "k": _darcy_k(res),
-               "fields": (res.pressure, *res.velocity)})
+               "fields": fields_path})
     conn.close()
 
 
-def _run(fluid, axis, opts, log) -> dict:
+def _fields(path: str) -> list[np.ndarray]:
+    with np.load(path) as z:
+        return [z[f"arr_{i}"] for i in range(4)]
+
+
+def _ratio(n, a_name, a, b_name, b) -> str:
+    return (f" ratio {n:4d} {a_name}/{b_name}: wall {a['total'] / b['total']:.2f}, cpu "
+            f"{a['cpu'] / b['cpu']:.2f}, iterations {a['it']}/{b['it']}, peak MB "
+            f"{a['peak'] / b['peak']:.2f}; K {a['k']:.9e} / {b['k']:.9e} (rel. difference "
+            f"{abs(a['k'] / b['k'] - 1):.1e}); max rel. difference of the fields "
+            f"{_field_diff(_fields(a['fields']), _fields(b['fields'])):.1e}")
+
+
+def _run(fluid, axis, opts, log, tol, fields_path) -> dict:
     ctx = mp.get_context("fork")
     recv, send = ctx.Pipe(duplex=False)
-    proc = ctx.Process(target=_solve, args=(fluid, axis, opts, log, send))
+    proc = ctx.Process(target=_solve, args=(fluid, axis, opts, log, tol, fields_path, send))
     proc.start()
     send.close()
     out = recv.recv()
@@ -105,46 +130,60 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--axis", type=int, default=0)
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--krylov", default=None, help="bicgstab | gmres")
-    ap.add_argument("--only", choices=("new", "legacy"), default=None,
-                    help="run one configuration only (default: both, legacy first)")
+    ap.add_argument("--only", choices=tuple(CONFIGS), nargs="+", default=None,
+                    help="run these configurations only (default: all, legacy first)")
+    ap.add_argument("--fluid", default=None,
+                    help="pore-stage fluid domain (fluid_*.h5) to solve instead of --sizes")
+    ap.add_argument("--tol", type=float, default=1e-8, help="solver tolerance (1e-8)")
     ap.add_argument("--log", action="store_true", help="print the solver log")
     args = ap.parse_args(argv)
     sizes = list(args.sizes) + ([200] if args.big and 200 not in args.sizes else [])
     opts = {} if args.krylov is None else {"krylov": args.krylov}
-    configs = [("legacy", {**LEGACY_OPTIONS, **opts}), ("new", opts)]
-    if args.only:
-        configs = [c for c in configs if c[0] == args.only]
-    print(f"{'config':>6} {'N':>4} {'unknowns':>10} {'est.MB':>7} {'asm s':>6} {'setup s':>7} "
+    configs = [(name, {**o, **opts}) for name, o in CONFIGS.items()
+               if not args.only or name in args.only]
+    domains = []
+    if args.fluid is not None:
+        from flowup.pore.io import read_fluid
+
+        dom = read_fluid(args.fluid)
+        print(f"{args.fluid}: {'x'.join(map(str, dom.fluid.shape))} cells, axis {dom.axis}, "
+              f"porosity {dom.fluid.mean():.3f}, pad {dom.pad_cells}, "
+              f"attrs load_kpa={dom.attrs.get('load_kpa')}")
+        domains.append((max(dom.fluid.shape), dom.axis, lambda d=dom: d.fluid))
+    else:
+        domains = [(n, args.axis, lambda n=n: packing(n, args.seed, args.axis)) for n in sizes]
+    tmp = tempfile.mkdtemp(prefix="bench_stokes_")
+    print(f"{'config':>8} {'N':>4} {'unknowns':>10} {'est.MB':>7} {'asm s':>6} {'setup s':>7} "
           f"{'it':>4} {'krylov s':>8} {'total s':>7} {'cpu s':>6} {'residual':>9} "
           f"{'peak MB':>7} {'t/ref':>6} {'(t/n)/ref':>9}  load before/after  method")
     ref = {}
-    for n in sizes:
-        fluid = packing(n, args.seed, args.axis)
-        est = estimate_memory_bytes(fluid, args.axis) / 2**20
+    for n, axis, make in domains:
+        fluid = make()
+        est = estimate_memory_bytes(fluid, axis) / 2**20
         done = {}
         for name, o in configs:
             load0 = _load()
-            r = _run(fluid, args.axis, o, args.log)
+            r = _run(fluid, axis, o, args.log, args.tol, os.path.join(tmp, f"{name}_{n}.npz"))
             total, cpu = r["total"], r["cpu"]
             ref.setdefault(name, (total, r["n"]))
             tr = total / ref[name][0]
             tnr = (total / r["n"]) / (ref[name][0] / ref[name][1])
             tm = r["timings"]
-            print(f"{name:>6} {n:4d} {r['n']:10d} {est:7.0f} "
+            print(f"{name:>8} {n:4d} {r['n']:10d} {est:7.0f} "
                   f"{tm.get('assembly', 0):6.1f} {tm.get('setup', 0):7.1f} "
                   f"{r['it']:4d} {tm.get('krylov', 0):8.1f} {total:7.1f} {cpu:6.1f} "
                   f"{r['residual']:9.2e} {r['peak']:7.0f} {tr:6.2f} {tnr:9.2f}  "
                   f"{load0} {_load()}  {r['method']}"
                   f"{'' if r['converged'] else '  NOT CONVERGED'}", flush=True)
             done[name] = r
-        if len(done) == 2:
-            a, b = done["new"], done["legacy"]
-            print(f" ratio {n:4d} new/legacy: wall {a['total'] / b['total']:.2f}, cpu "
-                  f"{a['cpu'] / b['cpu']:.2f}, iterations {a['it']}/{b['it']}, peak MB "
-                  f"{a['peak'] / b['peak']:.2f}; K {a['k']:.6e} / {b['k']:.6e} "
-                  f"(rel. difference {abs(a['k'] / b['k'] - 1):.1e}); max rel. difference of "
-                  f"the fields {_field_diff(a['fields'], b['fields']):.1e}", flush=True)
+        pairs = [(a, "legacy") for a in ("previous", "new")] + [("new", "previous")]
+        for a, b in pairs:
+            if a in done and b in done:
+                print(_ratio(n, a, done[a], b, done[b]), flush=True)
+        for r in done.values():
+            os.remove(r["fields"])
         del fluid, done
+    os.rmdir(tmp)
     print(f"parent process peak RSS (getrusage): {peak_rss_mb():.0f} MB (each solve runs in "
           f"a forked child); porosity target 0.38, 8.5 voxels per mean diameter, pad 5 %")
     return 0

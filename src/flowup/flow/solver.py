@@ -285,10 +285,11 @@ def _split_options(solver_options: dict) -> tuple[dict, dict]:
 def _describe(pc: BlockPreconditioner) -> str:
     o = pc.options
     prec = "f32" if o["float32"] else "f64"
+    vs, ps = (tuple(int(v) for v in o[k]) for k in ("velocity_sweeps", "pressure_sweeps"))
     return (f"block-triangular[AMG-{o['velocity_amg'].get('method', 'sa')} u "
-            f"{o['velocity_cycle']}x{pc.velocity_cycles}, Schur {o['schur']}+{pc.mass_coef:g}I "
-            f"AMG-{o['pressure_amg'].get('method', 'sa')} {o['pressure_cycle']}x"
-            f"{pc.pressure_cycles}, {prec}]")
+            f"{o['velocity_cycle']}{vs}x{pc.velocity_cycles}, Schur {o['schur']}+"
+            f"{pc.mass_coef:g}I AMG-{o['pressure_amg'].get('method', 'sa')} "
+            f"{o['pressure_cycle']}{ps}x{pc.pressure_cycles}, {prec}]")
 
 
 @dataclass
