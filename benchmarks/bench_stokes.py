@@ -135,10 +135,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--fluid", default=None,
                     help="pore-stage fluid domain (fluid_*.h5) to solve instead of --sizes")
     ap.add_argument("--tol", type=float, default=1e-8, help="solver tolerance (1e-8)")
+    ap.add_argument("--wall", default=None,
+                    help="wall_treatment (default: the solver's; hybge-flow3d: reflect)")
     ap.add_argument("--log", action="store_true", help="print the solver log")
     args = ap.parse_args(argv)
     sizes = list(args.sizes) + ([200] if args.big and 200 not in args.sizes else [])
     opts = {} if args.krylov is None else {"krylov": args.krylov}
+    if args.wall is not None:
+        opts["wall_treatment"] = args.wall
     configs = [(name, {**o, **opts}) for name, o in CONFIGS.items()
                if not args.only or name in args.only]
     domains = []
@@ -184,8 +188,10 @@ def main(argv: list[str] | None = None) -> int:
             os.remove(r["fields"])
         del fluid, done
     os.rmdir(tmp)
+    what = (args.fluid if args.fluid is not None else
+            "porosity target 0.38, 8.5 voxels per mean diameter, pad 5 %")
     print(f"parent process peak RSS (getrusage): {peak_rss_mb():.0f} MB (each solve runs in "
-          f"a forked child); porosity target 0.38, 8.5 voxels per mean diameter, pad 5 %")
+          f"a forked child); {what}; options {opts or 'defaults'}, tol {args.tol:g}")
     return 0
 
 
