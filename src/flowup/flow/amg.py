@@ -13,9 +13,12 @@ Gershgorin weight ``D_l = sum_j |a_ij|`` (no eigenvalue estimate), ``R = P^T``,
 
 The cycle is a small loop that
 
-* runs a forward Gauss-Seidel sweep before and a backward sweep after the coarse-grid
-  correction (so the V-cycle is a symmetric positive definite operator, usable inside
-  MINRES as well as GMRES);
+* runs ``presweeps`` forward Gauss-Seidel sweeps before and ``sweeps`` backward sweeps
+  after the coarse-grid correction. The default, one each, makes the cycle a symmetric
+  positive definite operator (usable inside CG and MINRES); ``presweeps = 0`` skips the
+  pre-smoothing and with it the residual product of every level (the restriction acts
+  on the right-hand side itself), which the block preconditioner uses with two sweeps
+  after (not symmetric; fine for BiCGStab and GMRES);
 * optionally stores every level in float32 (half the memory traffic; the outer Krylov
   iteration and its true-residual checks stay in float64);
 * solves the coarsest level with a dense Cholesky factor in float64.
@@ -71,8 +74,8 @@ class AMGCycle:
     levels: list[_Level]
     coarse_factor: tuple
     dtype: np.dtype
-    sweeps: int = 1
-    presweeps: int | None = None  # None: same as sweeps
+    sweeps: int = 1  # backward sweeps after the coarse correction
+    presweeps: int | None = None  # forward sweeps before it (None: same as sweeps)
     cycle: str = "V"
     setup_seconds: float = 0.0
     info: dict = field(default_factory=dict)
