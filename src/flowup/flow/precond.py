@@ -79,6 +79,8 @@ class BlockPreconditioner:
         if unknown:
             raise TypeError(f"unknown preconditioner option(s): {sorted(unknown)}")
         dtype = np.float32 if opts["float32"] else np.float64
+        vsweeps = _sweeps(opts["velocity_sweeps"], "velocity_sweeps")
+        psweeps = _sweeps(opts["pressure_sweeps"], "pressure_sweeps")
         t0 = time.perf_counter()
         timings = {}
         vel = []
@@ -114,10 +116,10 @@ class BlockPreconditioner:
                              store_prolongation=bool(opts["store_prolongation"]),
                              **opts["pressure_amg"])
         pre.cycle = opts["pressure_cycle"]
-        pre.presweeps, pre.sweeps = _sweeps(opts["pressure_sweeps"], "pressure_sweeps")
+        pre.presweeps, pre.sweeps = psweeps
         for c in vel:
             c.cycle = opts["velocity_cycle"]
-            c.presweeps, c.sweeps = _sweeps(opts["velocity_sweeps"], "velocity_sweeps")
+            c.presweeps, c.sweeps = vsweeps
         timings["pressure_amg"] = time.perf_counter() - t
         if log is not None:
             log(f"Schur ({opts['schur']}): {timings['schur_matrix']:.2f} s; AMG p: "
