@@ -48,6 +48,16 @@ LEGACY_OPTIONS: dict = {
     "fused_matvec": False,
     "velocity_amg": {"method": "sa"},
     "store_prolongation": True,
+    "velocity_sweeps": (1, 1),
+    "pressure_sweeps": (1, 1),
+}
+
+#: solver options that reproduce the defaults of the first issue-13 step (filtered
+#: velocity AMG, R = P^T only, fused product) with the symmetric V(1,1)/W(1,1) cycles,
+#: before the cycles lost their pre-smoothing (benchmarks, equivalence test)
+PREVIOUS_OPTIONS: dict = {
+    "velocity_sweeps": (1, 1),
+    "pressure_sweeps": (1, 1),
 }
 
 #: bytes per unknown and per grid cell for :func:`estimate_memory_bytes` (measured on
@@ -216,10 +226,11 @@ def _split_options(solver_options: dict) -> tuple[dict, dict]:
 def _describe(pc: BlockPreconditioner) -> str:
     o = pc.options
     prec = "f32" if o["float32"] else "f64"
+    vs, ps = (tuple(int(v) for v in o[k]) for k in ("velocity_sweeps", "pressure_sweeps"))
     return (f"block-triangular[AMG-{o['velocity_amg'].get('method', 'sa')} u "
-            f"{o['velocity_cycle']}x{pc.velocity_cycles}, Schur {o['schur']}+{pc.mass_coef:g}I "
-            f"AMG-{o['pressure_amg'].get('method', 'sa')} {o['pressure_cycle']}x"
-            f"{pc.pressure_cycles}, {prec}]")
+            f"{o['velocity_cycle']}{vs}x{pc.velocity_cycles}, Schur {o['schur']}+"
+            f"{pc.mass_coef:g}I AMG-{o['pressure_amg'].get('method', 'sa')} "
+            f"{o['pressure_cycle']}{ps}x{pc.pressure_cycles}, {prec}]")
 
 
 @dataclass
