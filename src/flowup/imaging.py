@@ -144,7 +144,10 @@ def read_image(
                     f"{p}: not a flowup voxel artifact (needs dataset 'solid' and "
                     f"'voxel_size'): {exc}"
                 ) from None
-            arr, voxel_size = grid.solid, grid.voxel_size
+            if len(set(grid.voxel_size)) != 1:
+                raise ImageError(f"{p}: voxel_size {list(grid.voxel_size)} is not cubic; "
+                                 "images need cubic voxels")
+            arr, voxel_size = grid.solid, grid.voxel_size[0]
     except ImageError:
         raise
     except Exception as exc:  # numpy/tifffile raise many types on damaged files

@@ -152,7 +152,7 @@ def _to_string(root: ET.Element) -> str:
 def image_xdmf(
     name: str,
     cells: tuple[int, int, int],
-    voxel_size: float,
+    voxel_size: float | Iterable[float],
     origin: Iterable[float],
     attributes: Mapping[str, H5Ref],
 ) -> str:
@@ -164,8 +164,8 @@ def image_xdmf(
         Grid name shown in ParaView.
     cells : (nx, ny, nz)
         Cells per axis (flowup order).
-    voxel_size : float
-        Edge of a voxel, m.
+    voxel_size : float or (3,) float
+        Edge of a voxel, or its edges ``(h_x, h_y, h_z)``, m.
     origin : (3,) float
         Corner of cell (0, 0, 0), m, flowup order (x, y, z).
     attributes : mapping
@@ -174,14 +174,14 @@ def image_xdmf(
     """
     nx, ny, nz = (int(c) for c in cells)
     ox, oy, oz = (float(o) for o in origin)
-    h = float(voxel_size)
+    hx, hy, hz = (float(v) for v in np.broadcast_to(np.asarray(voxel_size, dtype=float), (3,)))
     root, grid = _document(name)
     ET.SubElement(grid, "Topology", TopologyType="3DCoRectMesh",
                   Dimensions=f"{nz + 1} {ny + 1} {nx + 1}")
     geom = ET.SubElement(grid, "Geometry", GeometryType="ORIGIN_DXDYDZ")
     # values listed slowest axis first (z, y, x), like the topology dimensions
     _xml_values(geom, (oz, oy, ox))
-    _xml_values(geom, (h, h, h))
+    _xml_values(geom, (hz, hy, hx))
     for attr_name, ref in attributes.items():
         if ref.shape[:3] != (nz, ny, nx):
             raise ValueError(
@@ -289,7 +289,7 @@ def _write_sidecar(viz_path: Path, datasets: Mapping[str, tuple[np.ndarray, str]
         raise
 
 
-def _voxel_meta(h5: h5py.File, shape: tuple[int, ...]) -> tuple[float, np.ndarray]:
+def _voxel_meta(h5: h5py.File, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     h = _scalar(h5, "voxel_size")
     if h is None:
         raise ArtifactError(f"{h5.filename}: no voxel_size (dataset or attribute)")
@@ -297,10 +297,13 @@ def _voxel_meta(h5: h5py.File, shape: tuple[int, ...]) -> tuple[float, np.ndarra
     origin = np.asarray(origin, dtype=float).reshape(-1)
     if origin.size != 3:
         origin = np.zeros(3)
-    return float(h), origin
+    h = np.asarray(h, dtype=float).reshape(-1)
+    if h.size not in (1, 3):
+        raise ArtifactError(f"{h5.filename}: voxel_size must be one number or one per axis")
+    return np.broadcast_to(h, (3,)).copy(), origin
 
 
-def _xdmf_from_sidecar(p: Path, viz: Path, h: float, origin: np.ndarray) -> str:
+def _xdmf_from_sidecar(p: Path, viz: Path, h: np.ndarray, origin: np.ndarray) -> str:
     with h5py.File(viz, "r") as h5:
         refs = {name: _ref(h5, name, viz.name) for name in h5 if isinstance(h5[name], h5py.Dataset)}
     shape = next(iter(refs.values())).shape[:3]

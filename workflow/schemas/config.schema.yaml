@@ -107,11 +107,24 @@ $defs:
       pad: {type: number, minimum: 0, maximum: 0.5, default: 0.05, description: "p2, fluid layers on the inlet side as a fraction of N"}
       dead_ends: {type: string, enum: [keep, remove], default: keep,
                   description: "fluid cells connected to the inlet but not the outlet: keep (carry no flow) or remove"}
+      spacing:
+        type: string
+        enum: [per-axis, cubic]
+        default: per-axis
+        description: >-
+          cell shape of the rule-I grid: per-axis = the paper's N cells on every edge,
+          h_d = L_d / N (both walls on cell faces, the grid follows the moving wall, so the
+          trimmed porosity and K vary smoothly with load; the flow solver and the
+          upscaling take (h_x, h_y, h_z)); cubic = cubes of edge max(L_d) / N, the shorter
+          edges get round(L_d / h) cells (placement: grid_anchor), which makes the trimmed
+          porosity jump by ~0.005 at the quick resolution when round(L_z/h) changes.
+          docs/pore.md
       grid_anchor:
         type: string
         enum: [centre, walls]
         default: centre
         description: >-
+          (spacing: cubic only)
           placement of the rule-I grid on a box edge that is not a whole number of cells:
           centre = uniform grid centred on the box (the trimmed porosity jumps by ~0.005 at
           the quick resolution when round(L_z/h) changes); walls = both walls on cell

@@ -36,9 +36,9 @@ try:
     # fail-early threshold of the solver (its own estimate); resources.mem_mb is only the
     # scheduler's reservation, from a cruder model
     mem_limit = int(cfg["mem_limit_mb"])
-    log.info("%s: domain %s, axis %s, voxel_size %.6g m, porosity (connected) %.6f, "
+    log.info("%s: domain %s, axis %s, voxel_size %s m, porosity (connected) %.6f, "
              "mem limit %d MB", sm.input.fluid, dom.fluid.shape, sm.wildcards.axis,
-             dom.voxel_size, dom.porosity.get("connected", float("nan")), mem_limit)
+             list(dom.voxel_size), dom.porosity.get("connected", float("nan")), mem_limit)
     result = solve_stokes(
         dom.fluid, dom.axis, voxel_size=dom.voxel_size, viscosity=cfg["viscosity"],
         inflow_velocity=cfg["inflow_velocity"], tol=cfg["tolerance"],

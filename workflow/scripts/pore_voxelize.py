@@ -18,12 +18,13 @@ cfg = dict(sm.params.pore)
 try:
     snap = read_snapshot(sm.input[0])
     anchor = cfg["grid_anchor"]
-    grid = voxel_grid(snap.box_lo, snap.box_hi, cfg["grid_n"], anchor=anchor)
+    grid = voxel_grid(snap.box_lo, snap.box_hi, cfg["grid_n"], anchor=anchor,
+                      spacing=cfg["spacing"])
     log.info("%s: %d spheres, box %s .. %s m", sm.input[0], snap.radii.size,
              snap.box_lo.tolist(), snap.box_hi.tolist())
-    log.info("grid %s cells, voxel_size %.6g m, origin %s m, anchor %s, seam %s, slip %s m",
-             grid.shape, grid.voxel_size, list(grid.origin), anchor, list(grid.seam),
-             list(grid.slip))
+    log.info("grid %s cells, voxel_size %s m, origin %s m, spacing %s, anchor %s, seam %s, "
+             "slip %s m", grid.shape, list(grid.voxel_size), list(grid.origin),
+             cfg["spacing"], anchor, list(grid.seam), list(grid.slip))
     t0 = time.perf_counter()
     solid = voxelize(snap.positions, snap.radii, grid)
     por = 1.0 - solid.mean()

@@ -48,12 +48,12 @@ def solves():
         if float(res.viscosity) != meta["viscosity"]:
             raise ValueError(f"{stokes_path}: viscosity differs between the axes")
         yield SolveFields(res.pressure, tuple(res.velocity), dom.fluid, dom.axis,
-                          float(res.voxel_size), dom.pad_cells)
+                          res.voxel_size, dom.pad_cells)
 
 
 try:
     up = upscale_with(cfg["formula"], solves(), inset=cfg["inset"])
-    box_length = grid_n * up.voxel_size  # longest edge of the voxel grid (docs/upscale.md)
+    box_length = grid_n * max(up.voxel_size)  # longest edge of the grid (docs/upscale.md)
     log.info("inset box %s of sample %s", [(s.start, s.stop) for s in up.inset_box],
              up.sample_shape)
     log.info("conventions %s (upscale.formula %s)", sm.params.conventions, cfg["formula"])

@@ -228,7 +228,7 @@ def sphere_problem(spheres: SphereInput, args: argparse.Namespace
     else:
         raise ValueError(f"{where}: CSV sphere input needs --box X0,Y0,Z0,X1,Y1,Z1")
     grid = voxel_grid(lo, hi, args.grid)
-    h = grid.voxel_size
+    h = grid.voxel_size[0]  # cubic cells (the default spacing)
     pos, rad = spheres.positions, spheres.radii
     periodic = args.mode == "periodic"
     if periodic:

@@ -12,9 +12,13 @@ Layout of the full solution (through :func:`flowup.io.write_artifact`)::
     velocity/z          (nx, ny, nz+1)    m/s
     fluid               (nx, ny, nz)      bool   cells that carried unknowns
     residual_history    (n,)              1      relative residual per iteration
-    @converged @residual @iterations @method @axis @voxel_size @viscosity @seconds
+    voxel_size          (3,)              m      cell edges (h_x, h_y, h_z)
+    @converged @residual @iterations @method @axis @viscosity @seconds
     @periodic @driving @n_unknowns @peak_memory_mb @setup_seconds @attempts @timings
     velocity/@shape_x, @shape_y, @shape_z, @convention
+
+Artifacts written before per-axis spacing have a scalar root attribute ``@voxel_size``
+instead of the dataset; the readers accept both (:func:`flowup.pore.io.voxel_size_of`).
 """
 
 from __future__ import annotations
@@ -30,10 +34,11 @@ import numpy as np
 from flowup.flow.solver import StokesResult
 from flowup.flow.summary import FlowSlice, StokesSummary, summarize
 from flowup.io import ArtifactError, read_artifact, write_artifact
+from flowup.pore.io import voxel_size_of
 
 _AXES = ("x", "y", "z")
 _CONVENTION = (
-    "component d on faces normal to d; face m along d at coordinate m*voxel_size separates "
+    "component d on faces normal to d; face m along d at coordinate m*voxel_size[d] separates "
     "cell m-1 from cell m; inflow: inlet = face 0 along axis, outlet = last face; "
     "periodic: last face = copy of face 0"
 )
@@ -63,6 +68,7 @@ def write_stokes(
         "pressure": (np.asarray(result.pressure, dtype=np.float64), "Pa"),
         "fluid": (np.asarray(result.fluid, dtype=bool), "1"),
         "residual_history": (np.asarray(result.residual_history, dtype=np.float64), "1"),
+        "voxel_size": (np.asarray(result.voxel_size, dtype=np.float64).reshape(3), "m"),
     }
     for d, name in enumerate(_AXES):
         datasets[f"velocity/{name}"] = (np.asarray(result.velocity[d], dtype=np.float64),
@@ -83,7 +89,6 @@ def _root_attrs(result: StokesResult, extra_attrs: Mapping[str, Any] | None) -> 
         "iterations": int(result.iterations),
         "method": str(result.method),
         "axis": int(result.axis),
-        "voxel_size": float(result.voxel_size),
         "viscosity": float(result.viscosity),
         "seconds": float(result.seconds),
         "periodic": bool(result.periodic),
@@ -106,11 +111,12 @@ def read_stokes(path: str | os.PathLike) -> StokesResult:
         If the file is missing, damaged, or lacks a required dataset or attribute.
     """
     names = ["pressure", "fluid", "residual_history"] + [f"velocity/{n}" for n in _AXES]
-    art = read_artifact(path, names=names)
+    art = read_artifact(path)
     a = art.attrs
-    need = ("converged", "residual", "iterations", "method", "axis", "voxel_size",
-            "viscosity", "seconds")
-    missing = [k for k in need if k not in a]
+    need = ("converged", "residual", "iterations", "method", "axis", "viscosity", "seconds")
+    missing = [k for k in need if k not in a] + [n for n in names if n not in art.data]
+    if "voxel_size" not in a and "voxel_size" not in art.data:
+        missing.append("voxel_size")
     if missing:
         raise ArtifactError(f"{art.path}: not a Stokes artifact (missing attrs {missing})")
     attempts = a.get("attempts", "[]")
@@ -126,7 +132,7 @@ def read_stokes(path: str | os.PathLike) -> StokesResult:
         axis=int(a["axis"]),
         periodic=bool(a.get("periodic", False)),
         driving=float(a.get("driving", np.nan)),
-        voxel_size=float(a["voxel_size"]),
+        voxel_size=voxel_size_of(art),
         viscosity=float(a["viscosity"]),
         iterations=int(a["iterations"]),
         residual=float(a["residual"]),
@@ -191,6 +197,7 @@ def write_stokes_summary(
         "pressure_profile": (np.asarray(summary.pressure_profile, dtype=np.float64), "Pa"),
         "flux_profile": (np.asarray(summary.flux_profile, dtype=np.float64), "m/s"),
         "fluid_fraction": (float(summary.fluid_fraction), "1"),
+        "voxel_size": (np.asarray(result.voxel_size, dtype=np.float64).reshape(3), "m"),
     }
     groups: dict[str, dict[str, Any]] = {}
     for normal, sl in summary.slices.items():
@@ -218,8 +225,10 @@ def read_stokes_summary(path: str | os.PathLike) -> StokesSummary:
     a = art.attrs
     if not a.get("summary", False):
         return summarize(_full_result(art), attrs=dict(a))
-    need = ("converged", "residual", "iterations", "axis", "voxel_size", "viscosity", "shape")
+    need = ("converged", "residual", "iterations", "axis", "viscosity", "shape")
     missing = [k for k in need if k not in a]
+    if "voxel_size" not in a and "voxel_size" not in art.data:
+        missing.append("voxel_size")
     names = ("velocity_mean", "pressure_mean", "pressure_profile", "flux_profile",
              "fluid_fraction")
     missing += [n for n in names if n not in art.data]
@@ -239,7 +248,7 @@ def read_stokes_summary(path: str | os.PathLike) -> StokesSummary:
     shape = [int(s) for s in np.ravel(a["shape"])]
     return StokesSummary(
         axis=int(a["axis"]), shape=(shape[0], shape[1], shape[2]),
-        voxel_size=float(a["voxel_size"]), viscosity=float(a["viscosity"]),
+        voxel_size=voxel_size_of(art), viscosity=float(a["viscosity"]),
         converged=bool(a["converged"]), residual=float(a["residual"]),
         iterations=int(a["iterations"]), fluid_fraction=float(art["fluid_fraction"]),
         velocity_mean=np.asarray(art["velocity_mean"], dtype=float),
@@ -291,7 +300,9 @@ def _full_result(art) -> StokesResult:
     a summary default to NaN / empty)."""
     names = ["pressure", "fluid"] + [f"velocity/{n}" for n in _AXES]
     missing = [n for n in names if n not in art.data]
-    missing += [k for k in ("axis", "voxel_size") if k not in art.attrs]
+    missing += [k for k in ("axis",) if k not in art.attrs]
+    if "voxel_size" not in art.attrs and "voxel_size" not in art.data:
+        missing.append("voxel_size")
     if missing:
         raise ArtifactError(f"{art.path}: neither a Stokes summary nor a full Stokes "
                             f"artifact (missing {missing})")
@@ -302,7 +313,7 @@ def _full_result(art) -> StokesResult:
                        for n in _AXES),  # type: ignore[arg-type]
         fluid=np.asarray(art["fluid"], dtype=bool), axis=int(a["axis"]),
         periodic=bool(a.get("periodic", False)), driving=float(a.get("driving", np.nan)),
-        voxel_size=float(a["voxel_size"]), viscosity=float(a.get("viscosity", np.nan)),
+        voxel_size=voxel_size_of(art), viscosity=float(a.get("viscosity", np.nan)),
         iterations=int(a.get("iterations", 0)), residual=float(a.get("residual", np.nan)),
         converged=bool(a.get("converged", False)), seconds=float(a.get("seconds", np.nan)),
         residual_history=np.atleast_1d(np.asarray(art.data.get("residual_history", []),

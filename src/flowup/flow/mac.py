@@ -244,11 +244,29 @@ def inflow_profile(shape: tuple[int, int, int], axis: int) -> np.ndarray:
     return np.multiply.outer(prof[0], prof[1])
 
 
+def spacing_ratios(voxel_size: float | tuple[float, float, float] | np.ndarray
+                   ) -> tuple[float, tuple[float, float, float]]:
+    """Reference length and per-axis ratios of a (possibly anisotropic) voxel size.
+
+    Returns ``(h0, (r_x, r_y, r_z))`` with ``h0 = (h_x h_y h_z)^(1/3)`` (the edge of the
+    cube of the same volume) and ``r_d = h_d / h0``, so ``r_x r_y r_z = 1``: in units of
+    ``h0`` every cell has volume 1 (module doc). A scalar gives ``(h, (1, 1, 1))``.
+    """
+    h = np.broadcast_to(np.asarray(voxel_size, dtype=float), (3,))
+    if not (np.all(np.isfinite(h)) and np.all(h > 0)):
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    if h[0] == h[1] == h[2]:
+        return float(h[0]), (1.0, 1.0, 1.0)
+    h0 = float(np.prod(h) ** (1.0 / 3.0))
+    return h0, tuple(float(x / h0) for x in h)  # type: ignore[return-value]
+
+
 def assemble(
     fluid: np.ndarray,
     axis: int | None,
     wall_treatment: str = "corner_zero",
     surface: WallSurface | None = None,
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
 ) -> MacSystem:
     """Assemble the dimensionless MAC Stokes system.
 
@@ -269,6 +287,11 @@ def assemble(
         (Gibou et al. 2002) instead of the staircase coefficient. ``theta(d, e, sign,
         gshape)`` returns an array of the face-node shape ``gshape``. Domain-boundary
         walls, the inlet and the outlet keep their treatment.
+    spacing : tuple of 3 float
+        Cell edges ``(r_x, r_y, r_z)`` in units of the reference length (anisotropic
+        cells; :func:`spacing_ratios`), with ``r_x r_y r_z = 1`` so that every cell has
+        volume 1. Every coupling along ``e`` is scaled by ``1 / r_e^2`` and the gradient
+        of component ``d`` by the face area ``1 / r_d`` (module doc). Default: cubes.
 
     Returns
     -------
@@ -282,6 +305,14 @@ def assemble(
             f"unknown wall_treatment {wall_treatment!r}; choose from {sorted(WALL_TREATMENTS)}"
         )
     g_full, g_corner = WALL_TREATMENTS[wall_treatment]
+    rs = tuple(float(r) for r in spacing)
+    if len(rs) != 3 or not all(np.isfinite(r) and r > 0 for r in rs):
+        raise ValueError(f"spacing must be 3 positive numbers, got {spacing!r}")
+    if abs(rs[0] * rs[1] * rs[2] - 1.0) > 1e-9:
+        raise ValueError(f"spacing ratios must have product 1 (cell volume 1), got {rs}")
+    # coupling coefficient along e (1/r_e^2, cell volume 1) and face area normal to d
+    coup = tuple(1.0 / (r * r) for r in rs)
+    area = tuple(1.0 / r for r in rs)
     shape = tuple(int(s) for s in fluid.shape)
     # 32-bit indices whenever they fit: half the memory traffic of the index arithmetic
     ix = np.int32 if (shape[0] + 1) * (shape[1] + 1) * (shape[2] + 1) < 2**31 - 1 else _IDX
@@ -391,7 +422,10 @@ def assemble(
         rhs = np.zeros(nu)
         slots_c, slots_v = {}, {}
         for e in range(3):
+            ce = coup[e]
+            diag_out = diag
             for s_ in (-1, 1):
+                diag = np.zeros(nu)  # this neighbour's diagonal part, scaled by ce below
                 theta = None if surface is None else surface.theta(d, e, s_, gshape)
                 c = coords[e] + s_
                 if periodic:
@@ -433,7 +467,7 @@ def assemble(
                         diag[cut] += 1.0 / th[cut]
                     if ud_flat is not None and s_ == -1:
                         hit = np.flatnonzero(wall)
-                        rhs[hit] += ud_flat[nbflat[hit]]
+                        rhs[hit] += ce * ud_flat[nbflat[hit]]
                 else:
                     val = -w
                     diag += np.where(has, w, 0.0)
@@ -454,7 +488,9 @@ def assemble(
                     if coef_out:
                         diag += np.where(outside, w * coef_out, 0.0)
                 slots_c[(e, s_)] = col
-                slots_v[(e, s_)] = np.where(has, val, 0.0)
+                slots_v[(e, s_)] = np.where(has, ce * val, 0.0)
+                diag_out += ce * diag
+            diag = diag_out
         # CSR rows straight from the 7 stencil slots (columns ascending in inflow mode)
         order = [(0, -1), (1, -1), (2, -1), None, (2, 1), (1, 1), (0, 1)]
         slots_c[None] = np.arange(nu, dtype=ix)
@@ -497,7 +533,7 @@ def assemble(
         rows_r = np.flatnonzero(rp >= 0)
         g_rows += [rows_l + u_offset, rows_r + u_offset]
         g_cols += [lp[rows_l], rp[rows_r]]
-        g_vals += [np.full(rows_l.size, -1.0), np.ones(rows_r.size)]
+        g_vals += [np.full(rows_l.size, -area[d]), np.full(rows_r.size, area[d])]
 
         # continuity rhs: inlet faces are the low faces of the first cell layer;
         # G^T u = -div(u_dofs) = div(u_dirichlet) = -u_D there
@@ -508,7 +544,7 @@ def assemble(
             face0 = np.ravel_multi_index(np.unravel_index(cells0, shape), fshape)
             p0 = pidx[cells0]
             okp = p0 >= 0
-            cont_rhs[p0[okp]] -= ud_flat[face0[okp]]
+            cont_rhs[p0[okp]] -= area[d] * ud_flat[face0[okp]]
 
         rhs_u.append(rhs)
         u_offset += nu

@@ -90,8 +90,8 @@ class StokesResult:
         True for a periodic homogenisation cell.
     driving : float
         Peak inflow velocity [m/s] (inflow mode) or body force [Pa/m] (periodic mode).
-    voxel_size : float
-        Voxel edge h [m].
+    voxel_size : tuple of 3 float
+        Cell edges ``(h_x, h_y, h_z)`` [m] (equal for cubic voxels).
     viscosity : float
         Dynamic viscosity [Pa s].
     iterations : int
@@ -125,7 +125,7 @@ class StokesResult:
     axis: int
     periodic: bool
     driving: float
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
     viscosity: float
     iterations: int
     residual: float
@@ -444,6 +444,11 @@ def fused_matvec(system: mac.MacSystem) -> Callable[[np.ndarray], np.ndarray]:
     return matvec
 
 
+def _edges(voxel_size) -> tuple[float, float, float]:
+    """``(h_x, h_y, h_z)`` of a scalar or per-axis voxel size."""
+    return tuple(float(x) for x in np.broadcast_to(np.asarray(voxel_size, dtype=float), (3,)))  # type: ignore[return-value]
+
+
 def _validate(fluid, axis, voxel_size, viscosity, driving, name) -> np.ndarray:
     f = np.asarray(fluid)
     if f.ndim != 3:
@@ -452,9 +457,12 @@ def _validate(fluid, axis, voxel_size, viscosity, driving, name) -> np.ndarray:
         raise TypeError(f"fluid must be a boolean array, got dtype {f.dtype}")
     if axis not in (0, 1, 2):
         raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
-    for label, v in (("voxel_size", voxel_size), ("viscosity", viscosity)):
-        if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{label} must be positive and finite, got {v!r}")
+    h = np.asarray(voxel_size, dtype=float)
+    if h.shape not in ((), (3,)) or not (np.all(np.isfinite(h)) and np.all(h > 0)):
+        raise ValueError(f"voxel_size must be positive and finite (a number or one per "
+                         f"axis), got {voxel_size!r}")
+    if not (np.isfinite(viscosity) and viscosity > 0):
+        raise ValueError(f"viscosity must be positive and finite, got {viscosity!r}")
     if not (np.isfinite(driving) and driving != 0):
         raise ValueError(f"{name} must be finite and non-zero, got {driving!r}")
     return f
@@ -466,7 +474,7 @@ def _validate(fluid, axis, voxel_size, viscosity, driving, name) -> np.ndarray:
 def solve_stokes(
     fluid: np.ndarray,
     axis: int,
-    voxel_size: float = 1.0,
+    voxel_size: float | tuple[float, float, float] = 1.0,
     viscosity: float = 1.0,
     inflow_velocity: float = 1.0,
     tol: float = 1e-8,
@@ -484,8 +492,9 @@ def solve_stokes(
         NaN pressure); inlet faces on such cells are walls.
     axis : int
         Flow direction, 0, 1 or 2.
-    voxel_size : float
-        Voxel edge h [m].
+    voxel_size : float or tuple of 3 float
+        Voxel edge h [m], or the edges ``(h_x, h_y, h_z)`` of anisotropic cells
+        (:func:`flowup.flow.mac.spacing_ratios`).
     viscosity : float
         Dynamic viscosity mu [Pa s].
     inflow_velocity : float
@@ -509,12 +518,14 @@ def solve_stokes(
     """
     t0 = time.perf_counter()
     f = _validate(fluid, axis, voxel_size, viscosity, inflow_velocity, "inflow_velocity")
+    h0, rs = mac.spacing_ratios(voxel_size)
     opts, pre = _split_options(dict(solver_options))
     _check_memory(f, axis, mem_limit_mb, log)
     with _PeakRSS() as rss:
         t = time.perf_counter()
         rss.mark("assembly")
-        system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"])
+        system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"],
+                              spacing=rs)
         t_asm = time.perf_counter() - t
         if log is not None:
             dropped = int(f.sum() - system.active.sum())
@@ -527,9 +538,9 @@ def solve_stokes(
         p, vel = mac.unpack(system, out.x)
     if log is not None:
         log(f"peak RSS by phase: {rss.summary()}")
-    # dimensionless -> SI: u = U u^, p = (mu U / h) p^
+    # dimensionless -> SI: u = U u^, p = (mu U / h0) p^
     U = float(inflow_velocity)
-    pscale = viscosity * U / voxel_size
+    pscale = viscosity * U / h0
     return StokesResult(
         pressure=p * pscale,
         velocity=tuple(v * U for v in vel),  # type: ignore[arg-type]
@@ -537,7 +548,7 @@ def solve_stokes(
         axis=int(axis),
         periodic=False,
         driving=U,
-        voxel_size=float(voxel_size),
+        voxel_size=_edges(voxel_size),
         viscosity=float(viscosity),
         iterations=out.iterations,
         residual=float(out.residual),
@@ -563,16 +574,17 @@ def _periodic_result(system, out, direction, voxel_size, viscosity, body_force, 
                             minlength=ncomp + 1) / np.maximum(
             np.bincount(lab[system.active], minlength=ncomp + 1), 1)
         p = np.where(system.active, p - means[lab], np.nan)
-    # dimensionless -> SI: u = (f h^2 / mu) u^, p = f h p^
+    # dimensionless -> SI: u = (f h0^2 / mu) u^, p = f h0 p^
     f = float(body_force)
+    h0, _ = mac.spacing_ratios(voxel_size)
     return StokesResult(
-        pressure=p * f * voxel_size,
-        velocity=tuple(v * (f * voxel_size**2 / viscosity) for v in vel),  # type: ignore
+        pressure=p * f * h0,
+        velocity=tuple(v * (f * h0**2 / viscosity) for v in vel),  # type: ignore
         fluid=system.active,
         axis=int(direction),
         periodic=True,
         driving=f,
-        voxel_size=float(voxel_size),
+        voxel_size=_edges(voxel_size),
         viscosity=float(viscosity),
         iterations=out.iterations,
         residual=float(out.residual),
@@ -591,7 +603,7 @@ def _periodic_result(system, out, direction, voxel_size, viscosity, body_force, 
 def solve_periodic(
     fluid: np.ndarray,
     axis: int,
-    voxel_size: float = 1.0,
+    voxel_size: float | tuple[float, float, float] = 1.0,
     viscosity: float = 1.0,
     body_force: float = 1.0,
     tol: float = 1e-8,
@@ -615,7 +627,8 @@ def solve_periodic(
     opts, pre = _split_options(dict(solver_options))
     _check_memory(f, None, mem_limit_mb, log)
     with _PeakRSS() as rss:
-        system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"])
+        system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
+                              spacing=mac.spacing_ratios(voxel_size)[1])
         t_asm = time.perf_counter() - t0
         out, _ = _solve_system(system, mac.periodic_rhs(system, axis), tol, opts, pre, log)
     return _periodic_result(system, out, axis, voxel_size, viscosity, body_force,
@@ -624,7 +637,7 @@ def solve_periodic(
 
 def permeability_periodic(
     fluid: np.ndarray,
-    voxel_size: float = 1.0,
+    voxel_size: float | tuple[float, float, float] = 1.0,
     viscosity: float = 1.0,
     tol: float = 1e-8,
     mem_limit_mb: float | None = None,
@@ -655,7 +668,8 @@ def permeability_periodic(
         t0 = time.perf_counter()
         with _PeakRSS() as rss:
             if system is None:
-                system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"])
+                system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
+                                      spacing=mac.spacing_ratios(voxel_size)[1])
             if log is not None:
                 log(f"periodic solve, body force along axis {j}")
             out, pc = _solve_system(system, mac.periodic_rhs(system, j), tol, opts, pre, log,

@@ -34,7 +34,10 @@ Choices (measured, see docs/flow.md, "Sub-voxel boundary"):
 
 Coordinates are in voxel units of the grid: cell ``(i, j, k)`` spans
 ``[i, i+1] x [j, j+1] x [k, k+1]``; a face of component ``d`` with index ``m`` along ``d``
-lies at ``x_d = m`` and at ``x_j = i_j + 1/2`` across.
+lies at ``x_d = m`` and at ``x_j = i_j + 1/2`` across. With anisotropic cells
+(``spacing = (r_x, r_y, r_z)``, the cell edges in the unit of the radii) a sphere is an
+ellipsoid in these coordinates: distances are measured as ``sum_j (r_j dx_j)^2`` and
+``theta`` stays the fraction of the neighbour distance ``r_e`` along ``e``.
 """
 
 from __future__ import annotations
@@ -72,6 +75,9 @@ class SphereSurface:
         where a sphere is cut (non-periodic only).
     theta_min, theta_max : float
         Clips of ``theta`` (``theta_max`` also where no surface is within reach).
+    spacing : tuple of 3 float
+        Cell edges in the unit of ``radii`` (default cubes of edge 1); ``centres`` stay in
+        cell indices (module doc).
     """
 
     centres: np.ndarray
@@ -82,6 +88,7 @@ class SphereSurface:
     box_hi: tuple[float, float, float] | None = None
     theta_min: float = THETA_MIN
     theta_max: float = THETA_MAX
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
     _cache: dict = field(default_factory=dict, compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -129,7 +136,8 @@ class SphereSurface:
             # both senses from one enumeration of the lines; keep the other for later
             both = surface_distance(self.centres, self.radii, gshape, d, e, (-1, 1),
                                     periodic=self.periodic, box_lo=self.box_lo,
-                                    box_hi=self.box_hi, reach=self.theta_max)
+                                    box_hi=self.box_hi, reach=self.theta_max,
+                                    spacing=self.spacing)
             for k in [k for k in self._cache if k[1 if k[0] == "inside" else 0] != d]:
                 del self._cache[k]  # arrays of another component are no longer needed
             self._cache[(d, e, -sign, gshape)] = both[-sign]
@@ -142,7 +150,7 @@ class SphereSurface:
             off = [0.5, 0.5, 0.5]
             off[d] = 0.0
             inside = inside_spheres(self.centres, self.radii, gshape, tuple(off),
-                                    self.periodic, strict=True)
+                                    self.periodic, strict=True, spacing=self.spacing)
             if not self.periodic:
                 # the spheres are clipped to the box: nothing is inside them outside it
                 for j in range(3):
@@ -169,6 +177,7 @@ def surface_distance(
     box_hi: tuple[float, float, float] | None = None,
     reach: float = 1.0,
     inside: bool = False,
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
 ) -> np.ndarray:
     """Distance (voxel units) from every face node of component ``d`` to the first sphere
     surface entered along ``sign * e_e``, ``inf`` if none within ``reach``.
@@ -200,6 +209,8 @@ def surface_distance(
         Instead: 0 at the nodes strictly inside a chord shorter than one cell along
         ``e_e`` (the only nodes inside a sphere that can carry a velocity unknown when
         ``e == d``), inf elsewhere.
+    spacing : tuple of 3 float
+        Cell edges in the unit of ``radii`` (anisotropic cells; ``centres`` in indices).
 
     Returns
     -------
@@ -218,9 +229,10 @@ def surface_distance(
     off = np.full(3, 0.5)
     off[d] = 0.0
     a, b = (j for j in range(3) if j != e)
-    first_a = np.ceil(c[:, a] - r - off[a]).astype(np.int64)
-    first_b = np.ceil(c[:, b] - r - off[b]).astype(np.int64)
-    width = np.floor(2.0 * r).astype(np.int64) + 2
+    sp = np.asarray(spacing, dtype=float).reshape(3)
+    first_a = np.ceil(c[:, a] - r / sp[a] - off[a]).astype(np.int64)
+    first_b = np.ceil(c[:, b] - r / sp[b] - off[b]).astype(np.int64)
+    width = np.floor(2.0 * r / min(sp[a], sp[b])).astype(np.int64) + 2
     nsteps = int(np.ceil(reach)) + 1
     flat_out = out.reshape(-1)  # the ``inside`` marks
     strides = np.array([gshape[1] * gshape[2], gshape[2], 1], dtype=np.int64)
@@ -232,12 +244,12 @@ def surface_distance(
             idx = sel[s0 : s0 + per]
             ia = first_a[idx, None, None] + k[None, :, None]
             ib = first_b[idx, None, None] + k[None, None, :]
-            ya = ia + off[a] - c[idx, a, None, None]
-            yb = ib + off[b] - c[idx, b, None, None]
+            ya = (ia + off[a] - c[idx, a, None, None]) * sp[a]
+            yb = (ib + off[b] - c[idx, b, None, None]) * sp[b]
             h2 = (r[idx] ** 2)[:, None, None] - ya * ya - yb * yb
             m = h2 > 0
             sph, ja, jb = np.nonzero(m)
-            half = np.sqrt(h2[m])
+            half = np.sqrt(h2[m]) / sp[e]  # half chord in cells along e
             la = ia[sph, ja, 0]
             lb = ib[sph, 0, jb]
             ce = c[idx[sph], e]
@@ -313,10 +325,12 @@ def sphere_fluid(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int, 
 
 def inside_spheres(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int, int],
                    offset: tuple[float, float, float], periodic: bool = False,
-                   strict: bool = False) -> np.ndarray:
+                   strict: bool = False,
+                   spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> np.ndarray:
     """Nodes ``index + offset`` (voxel units) inside at least one sphere.
 
     ``strict`` excludes nodes on a surface (default: a node on a surface is inside).
+    ``spacing``: cell edges in the unit of ``radii`` (``centres`` in cell indices).
     Spheres are stamped over their bounding boxes in chunks (no loop over spheres).
     """
     shape = tuple(int(s) for s in shape)
@@ -325,9 +339,10 @@ def inside_spheres(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int
     c = np.asarray(centres, dtype=float).reshape(-1, 3)
     r = np.asarray(radii, dtype=float).reshape(-1)
     off = np.asarray(offset, dtype=float)
+    sp = np.asarray(spacing, dtype=float).reshape(3)
     strides = np.array([shape[1] * shape[2], shape[2], 1], dtype=np.int64)
-    first = np.ceil(c - r[:, None] - off).astype(np.int64)
-    width = np.floor(2.0 * r).astype(np.int64) + 2
+    first = np.ceil(c - r[:, None] / sp - off).astype(np.int64)
+    width = np.floor(2.0 * r / sp.min()).astype(np.int64) + 2
     for w in np.unique(width):
         sel = np.flatnonzero(width == w)
         per = max(1, _CHUNK // int(w**3))
@@ -339,7 +354,7 @@ def inside_spheres(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int
             valid = np.ones((idx.size, w, w, w), dtype=bool)
             for j in range(3):
                 cells = first[idx, j, None] + k[None, :]
-                dist = cells + off[j] - c[idx, j, None]
+                dist = (cells + off[j] - c[idx, j, None]) * sp[j]
                 view = [slice(None), None, None, None]
                 view[j + 1] = slice(None)
                 d2 += (dist * dist)[tuple(view)]
@@ -359,7 +374,7 @@ def domain_surface(
     positions: np.ndarray,
     radii: np.ndarray,
     origin: tuple[float, float, float] | np.ndarray,
-    voxel_size: float,
+    voxel_size: float | tuple[float, float, float],
     shape: tuple[int, int, int],
     *,
     axis: int | None = None,
@@ -377,8 +392,8 @@ def domain_surface(
     origin : array_like, shape (3,)
         Lower corner of cell ``(0, 0, 0)`` of the domain (the ``origin`` of a
         ``fluid_*.h5`` artifact: the trim added, the pad subtracted along ``axis``).
-    voxel_size : float
-        Voxel edge.
+    voxel_size : float or tuple of 3 float
+        Voxel edge, or the edges ``(h_x, h_y, h_z)`` of anisotropic cells.
     shape : tuple of int
         Shape of the flow domain.
     axis : int, optional
@@ -392,15 +407,18 @@ def domain_surface(
     -------
     SphereSurface
     """
-    h = float(voxel_size)
+    from flowup.flow.mac import spacing_ratios
+
+    h0, rs = spacing_ratios(voxel_size)
+    h = np.asarray(rs) * h0
     c = (np.asarray(positions, dtype=float) - np.asarray(origin, dtype=float)) / h
-    r = np.asarray(radii, dtype=float) / h
+    r = np.asarray(radii, dtype=float) / h0
     shape = tuple(int(s) for s in shape)
     if axis is None:
         return SphereSurface(c, r, shape, periodic=True, theta_min=theta_min,
-                             theta_max=theta_max)
+                             theta_max=theta_max, spacing=rs)
     lo = [0.0, 0.0, 0.0]
     lo[axis] = float(pad_cells)
     return SphereSurface(c, r, shape, periodic=False, box_lo=tuple(lo),
                          box_hi=tuple(float(s) for s in shape), theta_min=theta_min,
-                         theta_max=theta_max)
+                         theta_max=theta_max, spacing=rs)

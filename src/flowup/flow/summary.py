@@ -42,7 +42,7 @@ class StokesSummary:
         Flow direction (0, 1, 2).
     shape : tuple of int
         Cells of the flow domain.
-    voxel_size : float
+    voxel_size : tuple of 3 float
         m.
     viscosity : float
         Pa s.
@@ -69,7 +69,7 @@ class StokesSummary:
 
     axis: int
     shape: tuple[int, int, int]
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
     viscosity: float
     converged: bool
     residual: float
@@ -127,7 +127,7 @@ def summarize(result: StokesResult, attrs: dict[str, Any] | None = None) -> Stok
     return StokesSummary(
         axis=axis,
         shape=(int(shape[0]), int(shape[1]), int(shape[2])),
-        voxel_size=float(result.voxel_size),
+        voxel_size=tuple(float(h) for h in np.broadcast_to(result.voxel_size, (3,))),
         viscosity=float(result.viscosity),
         converged=bool(result.converged),
         residual=float(result.residual),

@@ -1,20 +1,24 @@
 """Artifacts of the pore stage: DEM snapshots in, rule-I grids and flow domains out.
 
 ``results/{case}/pore/solid_{snap}.h5``
-    ``solid`` (bool, rule-I grid), ``voxel_size`` [m], ``origin`` [m] (corner of cell 0),
+    ``solid`` (bool, rule-I grid), ``voxel_size`` [m] (3,) = ``(h_x, h_y, h_z)``,
+    ``origin`` [m] (corner of cell 0),
     ``seam`` [1] and ``slip`` [m] per axis (:class:`flowup.pore.voxelize.VoxelGrid`: first
     cell of the upper part, its shift), ``box_lo``/``box_hi`` [m] (DEM box), ``porosity``
     [1] (rule-I grid), ``n_spheres``, ``mean_diameter`` [m] (of the spheres);
     root attrs ``load_kpa``, ``branch``, ``removal_set``, ``snapshot_porosity`` (the DEM's),
-    ``grid_n``, ``grid_anchor``, ``voxel_box`` (the grid rule).
+    ``grid_n``, ``grid_anchor``, ``spacing``, ``voxel_box`` (the grid rule).
 ``results/{case}/pore/fluid_{snap}_{axis}.h5``
-    ``fluid`` (bool, trimmed + padded domain), ``voxel_size``, ``origin`` (corner of domain
+    ``fluid`` (bool, trimmed + padded domain), ``voxel_size`` (3,) m, ``origin`` (corner of domain
     cell 0, m), ``porosity/<step>`` [1] for each of
     :data:`flowup.pore.geometry.POROSITY_STEPS` (plus ``cleanup_domain`` after a
     ``pore.cleanup``); root attrs ``axis`` (0/1/2), ``axis_name``,
     ``trim_cells``, ``pad_cells``, ``sample_shape``, ``dead_ends``, ``n_isolated_cells``,
     ``n_dead_end_cells``, ``cleanup``, ``n_cleanup_closed_cells``, ``n_dead_pore_cells``,
     ``grid_n``, plus the snapshot attrs.
+
+Artifacts written before per-axis spacing store ``voxel_size`` as one number (cubes);
+:func:`voxel_size_of` reads either form.
 """
 
 from __future__ import annotations
@@ -29,13 +33,37 @@ import numpy as np
 
 from flowup.io import ArtifactError, read_artifact, write_artifact
 from flowup.pore.geometry import AXIS_NAMES, POROSITY_STEPS, FluidDomain
-from flowup.pore.voxelize import VoxelGrid
+from flowup.pore.voxelize import VoxelGrid, edges
 
 SNAPSHOT_ATTRS = ("load_kpa", "branch", "removal_set")
 VOXEL_BOX_RULES = {
     "walls": "isotropic h = max(box_hi - box_lo)/grid_n, walls on cell faces, seam at mid-edge",
     "centre": "isotropic h = max(box_hi - box_lo)/grid_n, centred on the box",
+    "per-axis": "grid_n cells per edge, h_d = (box_hi - box_lo)_d / grid_n, walls on faces",
 }
+
+
+def voxel_size_of(art: Any) -> tuple[float, float, float]:
+    """``(h_x, h_y, h_z)`` [m] of an artifact read with :func:`flowup.io.read_artifact`.
+
+    Accepts the dataset or root attribute ``voxel_size`` as three numbers or as the one
+    number of artifacts written before per-axis spacing (cubic cells).
+
+    Raises
+    ------
+    flowup.io.ArtifactError
+        If there is no ``voxel_size`` or it is neither one number nor three positive ones.
+    """
+    if "voxel_size" in art.data:
+        value = art.data["voxel_size"]
+    elif "voxel_size" in art.attrs:
+        value = art.attrs["voxel_size"]
+    else:
+        raise ArtifactError(f"{art.path}: no 'voxel_size' (dataset or attribute)")
+    try:
+        return edges(value)
+    except ValueError as exc:
+        raise ArtifactError(f"{art.path}: 'voxel_size' {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -109,13 +137,16 @@ def write_solid(
     por = 1.0 - float(np.count_nonzero(solid)) / solid.size
     attrs: dict[str, Any] = {k: snapshot.attrs[k] for k in SNAPSHOT_ATTRS if k in snapshot.attrs}
     attrs["snapshot_porosity"] = snapshot.attrs.get("porosity", float("nan"))
-    attrs.update(grid_n=int(grid_n), voxel_box=VOXEL_BOX_RULES[anchor], grid_anchor=anchor,
+    cubic = len(set(grid.voxel_size)) == 1 or anchor == "walls"
+    attrs.update(grid_n=int(grid_n), grid_anchor=anchor,
+                 spacing="cubic" if cubic else "per-axis",
+                 voxel_box=VOXEL_BOX_RULES[anchor if cubic else "per-axis"],
                  rule="I (cell centre in a sphere)")
     return write_artifact(
         path,
         {
             "solid": (np.asarray(solid, dtype=bool), "bool"),
-            "voxel_size": (float(grid.voxel_size), "m"),
+            "voxel_size": (np.asarray(grid.voxel_size, dtype=float), "m"),
             "origin": (np.asarray(grid.origin, dtype=float), "m"),
             "seam": (np.asarray(grid.seam, dtype=np.int64), "1"),
             "slip": (np.asarray(grid.slip, dtype=float), "m"),
@@ -133,10 +164,11 @@ def write_solid(
 
 @dataclass(frozen=True)
 class SolidGrid:
-    """A rule-I grid read back: ``solid``, ``voxel_size`` [m], ``origin`` [m], ``attrs``."""
+    """A rule-I grid read back: ``solid``, ``voxel_size`` (3,) [m], ``origin`` [m],
+    ``attrs``."""
 
     solid: np.ndarray
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
     origin: np.ndarray
     porosity: float
     attrs: dict[str, Any]
@@ -144,9 +176,9 @@ class SolidGrid:
 
     @property
     def voxels_per_diameter(self) -> float:
-        """Mean sphere diameter over the voxel size (NaN for grids written before it was
-        stored)."""
-        return self.mean_diameter / self.voxel_size
+        """Mean sphere diameter over the longest voxel edge (NaN for grids written before
+        it was stored)."""
+        return self.mean_diameter / max(self.voxel_size)
 
 
 def read_solid(path: str | os.PathLike) -> SolidGrid:
@@ -157,7 +189,7 @@ def read_solid(path: str | os.PathLike) -> SolidGrid:
         raise ArtifactError(f"{path}: 'solid' must be 3D, has shape {solid.shape}")
     return SolidGrid(
         solid=solid,
-        voxel_size=float(art["voxel_size"]),
+        voxel_size=voxel_size_of(art),
         origin=np.asarray(art.data.get("origin", np.zeros(3)), dtype=float),
         porosity=float(art.data.get("porosity", 1.0 - solid.mean())),
         attrs=_plain(art.attrs),
@@ -168,7 +200,7 @@ def read_solid(path: str | os.PathLike) -> SolidGrid:
 def write_fluid(
     path: str | os.PathLike,
     domain: FluidDomain,
-    voxel_size: float,
+    voxel_size: float | tuple[float, float, float],
     grid_origin: np.ndarray,
     attrs: Mapping[str, Any] | None = None,
     provenance_attrs: Mapping[str, Any] | None = None,
@@ -178,9 +210,9 @@ def write_fluid(
     ``grid_origin`` is the corner of the rule-I grid; the stored ``origin`` is the corner
     of the domain (trim added on every axis, the pad subtracted along the flow axis).
     """
-    h = float(voxel_size)
+    h = np.asarray(edges(voxel_size))
     origin = np.asarray(grid_origin, dtype=float) + domain.trim_cells * h
-    origin[domain.axis] -= domain.pad_cells * h
+    origin[domain.axis] -= domain.pad_cells * h[domain.axis]
     data: dict[str, tuple[Any, str]] = {
         "fluid": (domain.fluid, "bool"),
         "voxel_size": (h, "m"),
@@ -209,10 +241,11 @@ def write_fluid(
 
 @dataclass(frozen=True)
 class FluidArtifact:
-    """A flow domain read back (``fluid``, ``voxel_size`` [m], ``origin`` [m], metadata)."""
+    """A flow domain read back (``fluid``, ``voxel_size`` (3,) [m], ``origin`` [m],
+    metadata)."""
 
     fluid: np.ndarray
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
     origin: np.ndarray
     axis: int
     trim_cells: int
@@ -236,7 +269,7 @@ def read_fluid(path: str | os.PathLike) -> FluidArtifact:
             por.setdefault(k.split("/", 1)[1], float(v))
     return FluidArtifact(
         fluid=fluid,
-        voxel_size=float(art["voxel_size"]),
+        voxel_size=voxel_size_of(art),
         origin=np.asarray(art["origin"], dtype=float),
         axis=int(art.attrs["axis"]),
         trim_cells=int(art.attrs["trim_cells"]),

@@ -31,6 +31,17 @@ conductivity across the seam drops by up to 6-8 % (measured, ``docs/pore.md``).
 shorter wall by ``< h/2``; it makes the trimmed porosity jump by ~0.005 at the quick
 resolution whenever ``round(extent / h)`` changes. Neither removes the artefact from both
 porosity and conductivity: that needs per-axis spacing in the flow solver.
+
+Per-axis spacing (``spacing="per-axis"``, config ``pore.spacing``)
+------------------------------------------------------------------
+The paper's §3 grid: every edge gets ``N = grid_n`` cells, ``h_d = extent_d / N`` (the
+cells are boxes ``h_x x h_y x h_z``, equal only for a cubic box). Both walls of every axis
+lie on cell faces, there is no seam, and as a wall moves every cell moves with it by a
+fraction of the travel: the grid, and with it the trimmed sample (``t`` cells = ``t h_d``
+from every wall), changes continuously with the box. Under oedometric loading
+``h_x = h_y`` stay constant and ``h_z`` shrinks with the height (by ~3 % at 1000 kPa);
+the flow solver and the upscaling take the three edges (``docs/pore.md``). ``anchor``
+does not apply (there is no misfit to place).
 """
 
 from __future__ import annotations
@@ -45,6 +56,26 @@ from numpy.typing import ArrayLike
 _CHUNK_ENTRIES = 1 << 18
 #: grid placements of :func:`voxel_grid`
 GRID_ANCHORS = ("walls", "centre")
+#: cell shapes of :func:`voxel_grid` (``pore.spacing``)
+SPACINGS = ("cubic", "per-axis")
+
+
+def edges(voxel_size: float | tuple[float, float, float] | np.ndarray
+          ) -> tuple[float, float, float]:
+    """``(h_x, h_y, h_z)`` of a voxel size given as one number (cubes) or one per axis.
+
+    Raises
+    ------
+    ValueError
+        If it is neither one number nor three, or not positive and finite.
+    """
+    h = np.asarray(voxel_size, dtype=float).reshape(-1)
+    if h.size == 1:
+        h = np.repeat(h, 3)
+    if h.size != 3 or not (np.all(np.isfinite(h)) and np.all(h > 0)):
+        raise ValueError(f"voxel_size must be one positive number or one per axis, got "
+                         f"{voxel_size!r}")
+    return tuple(float(x) for x in h)  # type: ignore[return-value]
 
 
 def round_half_up(x: float) -> int:
@@ -54,14 +85,14 @@ def round_half_up(x: float) -> int:
 
 @dataclass(frozen=True)
 class VoxelGrid:
-    """An isotropic voxel grid, uniform or with one seam per axis (module docstring).
+    """A voxel grid, uniform or with one seam per axis (module docstring).
 
     Attributes
     ----------
     shape : tuple of int
         Cells per axis ``(nx, ny, nz)``.
-    voxel_size : float
-        Cell edge ``h``, m.
+    voxel_size : tuple of 3 float
+        Cell edges ``(h_x, h_y, h_z)``, m (a single number given is used on every axis).
     origin : tuple of float
         Lower corner of cell ``(0, 0, 0)``, m.
     seam : tuple of int
@@ -73,12 +104,13 @@ class VoxelGrid:
     """
 
     shape: tuple[int, int, int]
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
     origin: tuple[float, float, float]
     seam: tuple[int, int, int] | None = None
     slip: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "voxel_size", edges(self.voxel_size))
         if self.seam is None:
             object.__setattr__(self, "seam", tuple(int(n) for n in self.shape))
         seam, slip = self.seam, self.slip
@@ -87,13 +119,14 @@ class VoxelGrid:
         for a in range(3):
             if not 0 <= int(seam[a]) <= int(self.shape[a]):  # type: ignore[index]
                 raise ValueError(f"seam {seam} outside the grid {self.shape}")
-            if abs(float(slip[a])) > 0.5 * self.voxel_size * (1 + 1e-9):
+            if abs(float(slip[a])) > 0.5 * self.voxel_size[a] * (1 + 1e-9):
                 raise ValueError(f"|slip| must be <= voxel_size/2, got {slip}")
 
     @property
     def extent(self) -> np.ndarray:
         """Physical edges covered by the grid ``shape * voxel_size + slip``, m."""
-        return np.asarray(self.shape, dtype=float) * self.voxel_size + np.asarray(self.slip)
+        return (np.asarray(self.shape, dtype=float) * np.asarray(self.voxel_size)
+                + np.asarray(self.slip))
 
     def parts(self, axis: int) -> list[tuple[int, int, float]]:
         """Uniform parts along ``axis``: ``(first cell, end cell, lower corner [m])``."""
@@ -101,21 +134,22 @@ class VoxelGrid:
         lower = (0, k, float(self.origin[axis]))
         if k >= n:
             return [lower]
-        upper = self.origin[axis] + k * self.voxel_size + self.slip[axis]
+        upper = self.origin[axis] + k * self.voxel_size[axis] + self.slip[axis]
         return [lower, (k, n, float(upper))] if k > 0 else [(0, n, float(upper))]
 
     def cell_centres(self, axis: int) -> np.ndarray:
         """Centre coordinates of the cells along ``axis``, m."""
         return np.concatenate(
-            [o + (np.arange(stop - start) + 0.5) * self.voxel_size
+            [o + (np.arange(stop - start) + 0.5) * self.voxel_size[axis]
              for start, stop, o in self.parts(axis)]
         )
 
 
 def voxel_grid(
-    box_lo: ArrayLike, box_hi: ArrayLike, grid_n: int, anchor: str = "centre"
+    box_lo: ArrayLike, box_hi: ArrayLike, grid_n: int, anchor: str = "centre",
+    spacing: str = "cubic",
 ) -> VoxelGrid:
-    """The isotropic grid over a DEM box (longest edge gets ``grid_n`` cells).
+    """The voxel grid over a DEM box.
 
     Parameters
     ----------
@@ -126,16 +160,20 @@ def voxel_grid(
     anchor : {"walls", "centre"}
         ``"centre"`` (default): uniform grid centred on the box; ``"walls"``: both walls of
         every axis lie on cell faces, the misfit of an edge that is not a whole number of
-        cells goes into a seam at mid-edge. See the module docstring.
+        cells goes into a seam at mid-edge. See the module docstring. Cubic cells only.
+    spacing : {"cubic", "per-axis"}
+        ``"cubic"`` (default): cubes of edge ``max(box_hi - box_lo) / grid_n``, the other
+        edges get ``round(extent / h)`` cells (at least 1); ``"per-axis"``: ``grid_n``
+        cells on every edge, ``h_d = extent_d / grid_n``, origin ``box_lo``.
 
     Returns
     -------
     VoxelGrid
-        ``voxel_size = max(box_hi - box_lo) / grid_n``; the other edges get
-        ``round(extent / voxel_size)`` cells (at least 1).
     """
     if anchor not in GRID_ANCHORS:
         raise ValueError(f"anchor must be one of {GRID_ANCHORS}, got {anchor!r}")
+    if spacing not in SPACINGS:
+        raise ValueError(f"spacing must be one of {SPACINGS}, got {spacing!r}")
     lo = np.asarray(box_lo, dtype=float).reshape(3)
     hi = np.asarray(box_hi, dtype=float).reshape(3)
     ext = hi - lo
@@ -143,6 +181,10 @@ def voxel_grid(
         raise ValueError(f"box_hi - box_lo must be positive, got {ext.tolist()}")
     if int(grid_n) < 1:
         raise ValueError(f"grid_n must be positive, got {grid_n}")
+    if spacing == "per-axis":
+        n = int(grid_n)
+        return VoxelGrid(shape=(n, n, n), voxel_size=tuple(float(e) / n for e in ext),
+                         origin=tuple(float(o) for o in lo))
     h = float(ext.max()) / int(grid_n)
     shape = tuple(max(1, round_half_up(e / h)) for e in ext)
     if anchor == "centre":
@@ -202,14 +244,14 @@ def voxelize(positions: ArrayLike, radii: ArrayLike, grid: VoxelGrid) -> np.ndar
 def _voxelize_uniform(pos: np.ndarray, rad: np.ndarray, grid: VoxelGrid) -> np.ndarray:
     """Rule I on a uniform grid (validated inputs), see :func:`voxelize`."""
     shape = tuple(int(s) for s in grid.shape)
-    h = float(grid.voxel_size)
+    hv = np.asarray(grid.voxel_size, dtype=float)
     solid = np.zeros(shape, dtype=bool)
     flat = solid.reshape(-1)
     # sphere centres and radii in cell-centre index units (the centre of cell i is at i)
-    rel = (pos - np.asarray(grid.origin)) / h - 0.5
-    rr = rad / h
+    rel = (pos - np.asarray(grid.origin)) / hv - 0.5
+    rr = rad[:, None] / hv  # (n, 3): the radius in cells of each axis
     # drop spheres that cannot reach any cell centre
-    reach = np.all((rel + rr[:, None] >= 0) & (rel - rr[:, None] <= np.asarray(shape) - 1), axis=1)
+    reach = np.all((rel + rr >= 0) & (rel - rr <= np.asarray(shape) - 1), axis=1)
     rel, rr, pos, rad = rel[reach], rr[reach], pos[reach], rad[reach]
     if rel.size == 0:
         return solid
@@ -217,8 +259,9 @@ def _voxelize_uniform(pos: np.ndarray, rad: np.ndarray, grid: VoxelGrid) -> np.n
     # holds at most floor(2 rr) + 1 integers, so that many cells from `first` suffice
     # (a tiny slack keeps cells whose centre is within rounding of the surface; the exact
     # test below, in metres, decides)
-    first = np.ceil(rel - rr[:, None] - 1e-9).astype(np.int64)
-    width_of = np.floor(2.0 * rr + 2e-9).astype(np.int64) + 1
+    first = np.ceil(rel - rr - 1e-9).astype(np.int64)
+    # one stencil width for all axes (the widest), so that the stencil stays a cube
+    width_of = np.floor(2.0 * rr.max(axis=1) + 2e-9).astype(np.int64) + 1
     origin = [float(o) for o in grid.origin]
     strides = np.array([shape[1] * shape[2], shape[2], 1], dtype=np.int64)
     itype = np.int32 if solid.size < 2**31 else np.int64
@@ -234,7 +277,7 @@ def _voxelize_uniform(pos: np.ndarray, rad: np.ndarray, grid: VoxelGrid) -> np.n
             for a in range(3):
                 cells = c[:, a, None] + off[None, :]  # (k, width)
                 # same float expression as VoxelGrid.cell_centres: bitwise-reproducible
-                dist2 = (origin[a] + (cells + 0.5) * h - x[:, a, None]) ** 2
+                dist2 = (origin[a] + (cells + 0.5) * hv[a] - x[:, a, None]) ** 2
                 dist2[(cells < 0) | (cells >= shape[a])] = np.inf  # clipped at the grid
                 view = [slice(None), None, None, None]
                 view[a + 1] = slice(None)
@@ -255,10 +298,10 @@ def voxelize_reference(positions: ArrayLike, radii: ArrayLike, grid: VoxelGrid) 
     centres = [grid.cell_centres(a) for a in range(3)]
     h = grid.voxel_size
     for p, r in zip(pos, rad, strict=True):
-        rel = [(p[a] - grid.origin[a]) / h for a in range(3)]
+        rel = [(p[a] - grid.origin[a]) / h[a] for a in range(3)]
         # one cell of slack: a seam shifts the upper cells by up to h/2
-        lo = [max(0, int(np.floor(rel[a] - r / h)) - 1) for a in range(3)]
-        hi = [min(grid.shape[a], int(np.ceil(rel[a] + r / h)) + 2) for a in range(3)]
+        lo = [max(0, int(np.floor(rel[a] - r / h[a])) - 1) for a in range(3)]
+        hi = [min(grid.shape[a], int(np.ceil(rel[a] + r / h[a])) + 2) for a in range(3)]
         if any(hi[a] <= lo[a] for a in range(3)):
             continue
         dx = (centres[0][lo[0] : hi[0]] - p[0]) ** 2

@@ -592,18 +592,18 @@ def plot_flow_slices(
         else:
             img, normal, first, idx = velocity_slice(fluid, np.asarray(s["speed"]),
                                                      int(s["axis"]))
-        h = float(s["voxel_size"]) * 1e3
+        hv = np.broadcast_to(np.asarray(s["voxel_size"], dtype=float), (3,)) * 1e3
         origin = np.asarray(s.get("origin", (0.0, 0.0, 0.0)), dtype=float) * 1e3
         second = ({0, 1, 2} - {normal, first}).pop()
-        extent = (origin[first], origin[first] + img.shape[1] * h,
-                  origin[second], origin[second] + img.shape[0] * h)
+        extent = (origin[first], origin[first] + img.shape[1] * hv[first],
+                  origin[second], origin[second] + img.shape[0] * hv[second])
         ax.set_facecolor("0.55")
         im = ax.imshow(img, origin="lower", extent=extent, cmap="viridis", vmin=0.0, vmax=vmax,
                        interpolation="nearest")
         ax.set_xlabel(f"{_AXES[first]} [mm]")
         ax.set_ylabel(f"{_AXES[second]} [mm]")
         ax.set_title(f"{s.get('label', '')}\nplane {_AXES[normal]} = "
-                     f"{origin[normal] + (idx + 0.5) * h:.2f} mm, flow along "
+                     f"{origin[normal] + (idx + 0.5) * hv[normal]:.2f} mm, flow along "
                      f"{_AXES[int(s['axis'])]}", fontsize=9)
         ax.set_aspect("equal")
     if im is not None:

@@ -11,11 +11,12 @@ For each solve ``i`` (flow driven along axis ``i``):
 * **pressure gradient** (eq. 19a): for each axis ``m`` bisect the inset perpendicular to
   ``m`` into ``L_m`` (first ``floor(n_m/2)`` cells) and ``R_m`` (the rest);
   ``grad_m = (<P>_R - <P>_L) / dX_m`` with ``<P>`` the mean over the *fluid* cells of a
-  half (pressure has no meaning in the solid) and ``dX_m = n_m h / 2`` the distance
+  half (pressure has no meaning in the solid) and ``dX_m = n_m h_m / 2`` the distance
   between the centroids of the two halves (exact for odd ``n_m`` too).
 * **velocity** (eq. 19b): the staggered face velocities are averaged to cell centres
   (``(u_lo + u_hi)/2``), extended by 0 into the solid and averaged over the *whole* inset
-  volume: the superficial (Darcy) velocity.
+  volume: the superficial (Darcy) velocity. All cells have the same volume
+  ``h_x h_y h_z`` (also with per-axis spacing), so the volume average is the cell mean.
 
 Darcy's law ``v = -K grad p`` (eq. 18) for the three solves, ``V = -K G`` with the columns
 ``V[:, i] = v^(i)``, ``G[:, i] = grad p^(i)``, gives the **full tensor** ``K = -V G^-1``
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flowup.pore.voxelize import round_half_up
+from flowup.pore.voxelize import edges, round_half_up
 
 
 class UpscaleError(ValueError):
@@ -120,7 +121,7 @@ def darcy_averages(
     pressure: np.ndarray,
     velocity: Sequence[np.ndarray],
     fluid: np.ndarray,
-    voxel_size: float,
+    voxel_size: float | tuple[float, float, float],
     box: tuple[slice, slice, slice],
     axis: int = -1,
 ) -> DarcyAverages:
@@ -135,8 +136,8 @@ def darcy_averages(
         ``(nx, ny, nz+1)``.
     fluid : numpy.ndarray of bool, shape (nx, ny, nz)
         Fluid cells of the domain the solve used.
-    voxel_size : float
-        Cell edge ``h``, m.
+    voxel_size : float or tuple of 3 float
+        Cell edge ``h``, or the edges ``(h_x, h_y, h_z)``, m.
     box : tuple of slice
         The inset box in the grid of the arrays.
     axis : int
@@ -144,6 +145,7 @@ def darcy_averages(
     """
     p = np.asarray(pressure, dtype=float)
     f = np.asarray(fluid, dtype=bool)
+    h = edges(voxel_size)
     if p.shape != f.shape or p.ndim != 3:
         raise UpscaleError(f"pressure {p.shape} and fluid {f.shape} must be equal 3D shapes")
     uc = cell_velocity(velocity)
@@ -173,7 +175,7 @@ def darcy_averages(
                 )
             means.append(float(pb[tuple(sl)][sel].mean()))
         halves[m] = means
-        dist[m] = dcells * float(voxel_size)
+        dist[m] = dcells * h[m]
         grad[m] = (means[1] - means[0]) / dist[m]
     return DarcyAverages(
         axis=int(axis),
@@ -262,8 +264,8 @@ class SolveFields:
         Fluid cells of the domain.
     axis : int
         Flow axis; the domain carries ``pad_cells`` layers before the sample along it.
-    voxel_size : float
-        m.
+    voxel_size : tuple of 3 float
+        Cell edges ``(h_x, h_y, h_z)``, m (a single number: cubes).
     pad_cells : int
         Inlet pad layers (not part of the sample).
     """
@@ -272,8 +274,11 @@ class SolveFields:
     velocity: tuple[np.ndarray, np.ndarray, np.ndarray]
     fluid: np.ndarray
     axis: int
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
     pad_cells: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "voxel_size", edges(self.voxel_size))
 
     @property
     def sample_shape(self) -> tuple[int, int, int]:
@@ -290,7 +295,7 @@ class Upscaled:
     averages: dict[int, DarcyAverages]
     inset_box: tuple[slice, slice, slice]
     sample_shape: tuple[int, int, int]
-    voxel_size: float
+    voxel_size: tuple[float, float, float]
 
     @property
     def K(self) -> np.ndarray:
@@ -333,19 +338,19 @@ def upscale_solves(
     (``box = box_of(first solve)``) and solve for the tensor."""
     avgs: dict[int, DarcyAverages] = {}
     sample_shape: tuple[int, int, int] | None = None
-    h: float | None = None
+    h: tuple[float, float, float] | None = None
     box: tuple[slice, slice, slice] | None = None
     for s in solves:
         if s.axis in avgs:
             raise UpscaleError(f"solves along repeated axes: {s.axis} twice")
         if sample_shape is None:
-            sample_shape, h = s.sample_shape, float(s.voxel_size)
+            sample_shape, h = s.sample_shape, edges(s.voxel_size)
             box = box_of(s)
         elif s.sample_shape != sample_shape:
             raise UpscaleError(
                 f"the solves' samples differ in shape: {sample_shape} and {s.sample_shape}"
             )
-        elif float(s.voxel_size) != h:
+        elif edges(s.voxel_size) != h:
             raise UpscaleError(f"the solves use different voxel sizes: {h} and {s.voxel_size}")
         avgs[s.axis] = averages_of(s, box)
     if sample_shape is None or box is None or h is None:

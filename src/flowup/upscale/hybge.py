@@ -38,6 +38,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from flowup.pore.voxelize import edges
 from flowup.upscale.darcy import (
     DarcyAverages,
     SolveFields,
@@ -68,7 +69,7 @@ def hybge_averages(
     pressure: np.ndarray,
     velocity: Sequence[np.ndarray],
     fluid: np.ndarray,
-    voxel_size: float,
+    voxel_size: float | tuple[float, float, float],
     inset: float = 0.09,
     axis: int = -1,
 ) -> DarcyAverages:
@@ -83,8 +84,8 @@ def hybge_averages(
         ``(nx, ny, nz+1)``.
     fluid : numpy.ndarray of bool, shape (nx, ny, nz)
         The whole domain of the solve (pad included).
-    voxel_size : float
-        Cell edge ``h``, m.
+    voxel_size : float or tuple of 3 float
+        Cell edge ``h``, or the edges ``(h_x, h_y, h_z)``, m.
     inset : float
         ``r`` (``upscale.inset``), fraction of the padded domain cut from every face.
     axis : int
@@ -103,7 +104,7 @@ def hybge_averages(
         raise UpscaleError(f"pressure {p.shape} and fluid {f.shape} must be equal 3D shapes")
     if not 0 <= inset < 0.5:
         raise UpscaleError(f"inset must be in [0, 0.5), got {inset}")
-    h = float(voxel_size)
+    h = edges(voxel_size)
     active = f & np.isfinite(p)
     phi = float(np.count_nonzero(f)) / f.size
     vel = np.empty(3)
@@ -147,7 +148,7 @@ def hybge_averages(
         v = float(ui[sel].mean())
         if not np.isfinite(v):
             raise UpscaleError("velocity has non-finite values on the inset faces")
-        dx = 0.5 * (n_m - 2.0 * inset * n_m) * h
+        dx = 0.5 * (n_m - 2.0 * inset * n_m) * h[m]
         halves[m] = (p1, p2)
         dist[m] = dx
         grad[m] = -(p1 - p2) / dx

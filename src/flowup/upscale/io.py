@@ -15,10 +15,13 @@ Datasets (units in brackets)
     ``iterations``, ``seconds`` (3,); ``velocity_mean`` (3, 3) [m/s] (``[j, i] = v_j^(i)``);
     ``pressure_gradient`` (3, 3) [Pa/m] (``[m, i]``); ``centroid_distance`` (3,) [m];
     ``porosity_domain`` (3,) [1]: fluid fraction of each solve's whole padded domain (the
-    ``phi`` of ``upscale.formula: hybge-flow3d``; NaN for eq19).
+    ``phi`` of ``upscale.formula: hybge-flow3d``; NaN for eq19); ``voxel_size`` (3,) [m]:
+    the cell edges ``(h_x, h_y, h_z)`` (artifacts written before per-axis spacing have a
+    scalar root attribute ``voxel_size`` instead; :func:`flowup.pore.io.voxel_size_of`
+    reads both).
 Root attributes
     ``load_kpa``, ``branch``, ``removal_set``, ``snap``, ``axes`` (solved, "xyz" letters),
-    ``all_converged``, ``viscosity`` [Pa s], ``voxel_size`` [m], ``box_length`` [m] (edge
+    ``all_converged``, ``viscosity`` [Pa s], ``box_length`` [m] (edge
     used for the paper units), ``inset``, ``inset_box`` (sample indices), ``sample_shape``,
     ``asymmetry``, ``condition``, ``formula`` (``upscale.formula``), ``conventions``
     (label of the chain's conventions: ``as-printed``, ``hybge-flow3d`` or ``mixed(...)``).
@@ -37,6 +40,7 @@ import numpy as np
 from flowup.fit.units import PAPER_BOX_LENGTH, PAPER_UNITS, SI_UNITS, to_paper_units
 from flowup.io import read_artifact, write_artifact, write_atomic
 from flowup.pore.geometry import AXIS_NAMES
+from flowup.pore.io import voxel_size_of
 from flowup.upscale.darcy import Upscaled
 
 
@@ -106,6 +110,7 @@ def conductivity_datasets(
         "velocity_mean": (c.velocity, "m/s"),
         "pressure_gradient": (c.pressure_gradient, "Pa/m"),
         "centroid_distance": (dist, "m"),
+        "voxel_size": (np.asarray(up.voxel_size, dtype=float).reshape(3), "m"),
     }
 
 
@@ -154,7 +159,6 @@ def write_conductivity(
         axes="".join(AXIS_NAMES[a] for a in up.conductivity.axes),
         all_converged=bool(all(s.converged for s in info.values())),
         viscosity=float(viscosity),
-        voxel_size=float(up.voxel_size),
         box_length=float(box_length),
         inset=float(inset),
         inset_box=[[int(s.start), int(s.stop)] for s in up.inset_box],
@@ -203,11 +207,14 @@ def richardson_entry(coarse, fine, order: float) -> dict[str, Any]:
     if snap_c != snap_f:
         raise ValueError(f"{coarse.path} (snap {snap_c}) and {fine.path} (snap {snap_f}) "
                          "are not the same snapshot")
-    h_c, h_f = float(coarse.attrs["voxel_size"]), float(fine.attrs["voxel_size"])
-    if not h_c > h_f:
-        raise ValueError(f"{fine.path}: voxel size {h_f} m is not finer than {h_c} m of "
-                         f"{coarse.path}")
-    ratio = h_c / h_f
+    hc, hf = np.asarray(voxel_size_of(coarse)), np.asarray(voxel_size_of(fine))
+    ratios = hc / hf
+    # per-axis cells: every edge is refined by the same factor (grid_n cells per edge)
+    if not np.all(ratios > 1) or np.ptp(ratios) > 1e-6 * ratios.mean():
+        raise ValueError(f"{fine.path}: voxel size {hf.tolist()} m is not a uniform "
+                         f"refinement of {hc.tolist()} m of {coarse.path}")
+    ratio = float(ratios.mean())
+    h_c, h_f = float(hc.max()), float(hf.max())
     return {
         "snap": str(snap_c),
         "load_kpa": float(coarse.attrs.get("load_kpa", float("nan"))),
@@ -312,8 +319,8 @@ def comparison_table(arts: list):
             "load_kpa": float(art.attrs.get("load_kpa", float("nan"))),
             "branch": str(art.attrs.get("branch", "")),
             "conventions": str(art.attrs.get("conventions", "as-printed")),
-            "grid_n": int(round(float(art.attrs["box_length"]) / float(art.attrs["voxel_size"]))),
-            "voxel_size": float(art.attrs["voxel_size"]),
+            "grid_n": int(round(float(art.attrs["box_length"]) / max(voxel_size_of(art)))),
+            "voxel_size": max(voxel_size_of(art)),
             "porosity": float(art["porosity"]),
             "porosity_rule_I": float(art.data.get("porosity_rule_I", float("nan"))),
             "porosity_connected": float(np.nanmean(pcon)) if np.isfinite(pcon).any()
