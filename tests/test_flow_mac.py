@@ -40,9 +40,10 @@ def developed_kappa(result, lo=1 / 3, hi=2 / 3):
     n = p.shape[0]
     i1, i2 = int(lo * n), int(hi * n)
     h = result.voxel_size
-    dpdx = (np.nanmean(p[i2]) - np.nanmean(p[i1])) / ((i2 - i1) * h)
-    q = u[n // 2].sum() * h * h
-    area = p[0].size * h * h
+    lat = [h[d] for d in range(3) if d != ax]
+    dpdx = (np.nanmean(p[i2]) - np.nanmean(p[i1])) / ((i2 - i1) * h[ax])
+    q = u[n // 2].sum() * lat[0] * lat[1]
+    area = p[0].size * lat[0] * lat[1]
     return result.viscosity * q / (area * abs(dpdx))
 
 

@@ -37,7 +37,7 @@ def simple_kappa(result, inset=0.2):
     a, b = int(inset * n), int((1 - inset) * n)
     m = (a + b) // 2
     pl, pr = np.nanmean(p[a:m]), np.nanmean(p[m:b])
-    dx = (b - a) / 2 * result.voxel_size
+    dx = (b - a) / 2 * result.voxel_size[ax]
     ubar = 0.5 * (u[a:b] + u[a + 1 : b + 1]).mean()
     return -result.viscosity * ubar / ((pr - pl) / dx)
 

@@ -40,23 +40,24 @@ def _packing(rng, n, box):
 
 def test_grid_cube_is_papers_grid():
     g = voxel_grid([0, 0, 0], [2.0, 2.0, 2.0], 16)
-    assert g.shape == (16, 16, 16) and g.voxel_size == pytest.approx(0.125)
+    assert g.shape == (16, 16, 16) and g.voxel_size == pytest.approx((0.125,) * 3)
     assert g.origin == pytest.approx((0, 0, 0))
 
 
 def test_grid_compressed_box_isotropic_and_centred():
     # oedometric: lateral edges kept, height 0.934 -> longest edge gets N, z round(0.934 N)
     g = voxel_grid([1.0, 1.0, 1.0], [2.0, 2.0, 1.934], 50)
-    assert g.voxel_size == pytest.approx(0.02)
+    assert g.voxel_size == pytest.approx((0.02,) * 3)
+    h = g.voxel_size[2]
     assert g.shape == (50, 50, 47)  # 46.7 cells
-    assert g.origin[2] + g.shape[2] * g.voxel_size / 2 == pytest.approx(1.467)
-    assert abs(g.origin[2] - 1.0) <= g.voxel_size / 2
+    assert g.origin[2] + g.shape[2] * h / 2 == pytest.approx(1.467)
+    assert abs(g.origin[2] - 1.0) <= h / 2
 
 
 @pytest.mark.parametrize(("top", "nz"), [(1.934, 47), (1.946, 47), (1.954, 48)])
 def test_grid_walls_anchor_puts_both_walls_on_cell_faces(top, nz):
     g = voxel_grid([1.0, 1.0, 1.0], [2.0, 2.0, top], 50, anchor="walls")
-    h = g.voxel_size
+    h = g.voxel_size[0]
     assert h == pytest.approx(0.02) and g.shape == (50, 50, nz)
     zc = g.cell_centres(2)
     # first and last cells touch the walls exactly; the extent is the box
@@ -129,7 +130,7 @@ def test_rule_I_centre_on_surface_is_solid_and_inputs_untouched():
 def test_rule_I_volume_converges_to_sphere():
     grid = voxel_grid([0, 0, 0], [1, 1, 1], 96)
     solid = voxelize([[0.5, 0.5, 0.5]], [0.3], grid)
-    vol = solid.sum() * grid.voxel_size**3
+    vol = solid.sum() * np.prod(grid.voxel_size)
     # r = 28.8 voxels: ~4 pi r^2 = 1e4 cut surface voxels whose errors largely cancel
     # (lattice-point count, ~1e-3 relative); measured -0.037 %
     assert vol == pytest.approx(4 / 3 * np.pi * 0.3**3, rel=2e-3)
@@ -325,7 +326,7 @@ def test_solid_and_fluid_artifacts_roundtrip(tmp_path):
     write_solid(tmp_path / "solid_03.h5", solid, grid, snap, 20, prov)
     sg = read_solid(tmp_path / "solid_03.h5")
     np.testing.assert_array_equal(sg.solid, solid)
-    assert sg.voxel_size == pytest.approx(5e-5) and sg.attrs["load_kpa"] == 300.0
+    assert sg.voxel_size == pytest.approx((5e-5,) * 3) and sg.attrs["load_kpa"] == 300.0
     assert sg.porosity == pytest.approx(1 - solid.mean())
     art = read_artifact(tmp_path / "solid_03.h5")
     assert art.units["voxel_size"] == "m" and art.attrs["snapshot_porosity"] == 0.41
@@ -341,7 +342,8 @@ def test_solid_and_fluid_artifacts_roundtrip(tmp_path):
     np.testing.assert_array_equal(fa.fluid, dom.fluid)
     assert fa.axis == 2 and fa.pad_cells == 2 and fa.trim_cells == 1
     assert fa.porosity == pytest.approx(dom.porosity)
-    h = sg.voxel_size
+    h = sg.voxel_size[0]
+    assert fa.voxel_size == sg.voxel_size and art.data["voxel_size"].shape == (3,)
     assert fa.origin == pytest.approx(sg.origin + np.array([h, h, h - 2 * h]))
     assert fa.attrs["sample_shape"].tolist() == list(dom.sample_shape)
 

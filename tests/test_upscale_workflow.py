@@ -61,7 +61,11 @@ def test_chain_produces_K_with_provenance(run):
     assert float(art["porosity"]) == pytest.approx(float(fluid["porosity/trimmed"]))
     assert float(art["porosity_rule_I"]) == pytest.approx(float(fluid["porosity/rule_I"]))
     solid = read_artifact(run / "results/A/pore/solid_01.h5")
-    assert solid["solid"].shape == (20, 20, 19)  # isotropic voxels, N_z = round(0.96 N)
+    # pore.spacing per-axis (default): N cells on every edge, h_z = L_z / N < h_x
+    assert solid["solid"].shape == (20, 20, 20) and solid.units["voxel_size"] == "m"
+    h = solid["voxel_size"]
+    assert h[0] == h[1] and h[2] < h[0]
+    np.testing.assert_allclose(h * 20, solid["box_hi"] - solid["box_lo"], rtol=1e-12)
     log = (run / "logs/pore/A/fluid_01.log").read_text()
     assert "porosity connected_sample" in log
     flow_log = (run / "logs/flow/A/stokes_01_x.log").read_text()

@@ -303,7 +303,8 @@ def _min_at(flat: np.ndarray, ii: list, t: np.ndarray, gshape: tuple[int, int, i
 
 
 def sphere_fluid(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int, int],
-                 periodic: bool = False) -> np.ndarray:
+                 periodic: bool = False,
+                 spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)) -> np.ndarray:
     """Rule-I fluid mask of spheres in voxel units: a cell is fluid iff its centre lies
     outside every sphere (strictly; a centre on a surface is solid).
 
@@ -315,12 +316,15 @@ def sphere_fluid(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int, 
         Cell-grid shape.
     periodic : bool
         Spheres crossing a face of the grid wrap around.
+    spacing : tuple of 3 float
+        Cell edges in the unit of ``radii`` (``centres`` in cell indices).
 
     Returns
     -------
     numpy.ndarray of bool, shape ``shape``
     """
-    return ~inside_spheres(centres, radii, shape, (0.5, 0.5, 0.5), periodic)
+    return ~inside_spheres(centres, radii, shape, (0.5, 0.5, 0.5), periodic,
+                           spacing=spacing)
 
 
 def inside_spheres(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int, int],

@@ -211,8 +211,8 @@ def richardson_entry(coarse, fine, order: float) -> dict[str, Any]:
     ratios = hc / hf
     # per-axis cells: every edge is refined by the same factor (grid_n cells per edge)
     if not np.all(ratios > 1) or np.ptp(ratios) > 1e-6 * ratios.mean():
-        raise ValueError(f"{fine.path}: voxel size {hf.tolist()} m is not a uniform "
-                         f"refinement of {hc.tolist()} m of {coarse.path}")
+        raise ValueError(f"{fine.path}: voxel size {hf.tolist()} m is not finer than "
+                         f"{hc.tolist()} m of {coarse.path} by one factor on every axis")
     ratio = float(ratios.mean())
     h_c, h_f = float(hc.max()), float(hf.max())
     return {
