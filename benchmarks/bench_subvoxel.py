@@ -56,8 +56,8 @@ def main(argv: list[str] | None = None) -> int:
                             dead_ends="keep", grid_n=n)
         del solid
         h = grid.voxel_size
-        corner = np.asarray(grid.origin) + dom.trim_cells * h
-        corner[axis] -= dom.pad_cells * h
+        corner = np.asarray(grid.origin) + dom.trim_cells * np.asarray(h)
+        corner[axis] -= dom.pad_cells * h[axis]
         cost = {}
         for boundary in ("staircase", "subvoxel"):
             surface = None

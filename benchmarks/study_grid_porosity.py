@@ -2,8 +2,10 @@
 (docs/pore.md, "Porosity jumps"; issue 11).
 
 For every snapshot ``snap_NN.h5`` (NN >= 01) of a DEM directory: the rule-I grid with
-``anchor="centre"`` and ``anchor="walls"``, its whole-grid and trimmed porosity, and the
-*exact* porosity of the physical trim box ``[box_lo + t h, box_hi - t h]`` (rule I on a
+``anchor="centre"`` and ``anchor="walls"`` (cubic cells) and with ``spacing="per-axis"``,
+its whole-grid and trimmed porosity, and the
+*exact* porosity of the physical trim box ``[box_lo + t h, box_hi - t h]`` (for per-axis
+cells ``t h_d`` per axis; rule I on a
 ``--fine`` times finer grid over that box, boundary cells weighted by their overlap with
 it). ``--solve`` adds the three Stokes solves and the upscaled K_ii of each placement
 (quick sizes only: ~2 s CPU per snapshot and placement at N = 48). Run by hand::
@@ -29,10 +31,12 @@ from flowup.pore.io import SphereSnapshot, read_snapshot  # noqa: E402
 from flowup.upscale import SolveFields, upscale  # noqa: E402
 
 
-def exact_trimmed_porosity(snap: SphereSnapshot, h: float, t: int, fine: int) -> float:
-    """Fluid fraction of ``[box_lo + t h, box_hi - t h]`` by rule I on an ``h/fine`` grid."""
+def exact_trimmed_porosity(snap: SphereSnapshot, h, t: int, fine: int) -> float:
+    """Fluid fraction of ``[box_lo + t h, box_hi - t h]`` by rule I on an ``h/fine`` grid
+    (``h`` one edge or one per axis)."""
+    h = np.broadcast_to(np.asarray(h, dtype=float), (3,))
     a, b = snap.box_lo + t * h, snap.box_hi - t * h
-    hf = h / fine
+    hf = float(h.min()) / fine
     shape = tuple(int(np.ceil((b[d] - a[d]) / hf)) + 2 for d in range(3))
     origin = tuple(0.5 * (a[d] + b[d]) - 0.5 * shape[d] * hf for d in range(3))
     grid = VoxelGrid(shape=shape, voxel_size=hf, origin=origin)  # type: ignore[arg-type]
@@ -69,13 +73,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"no snap_NN.h5 in {args.dem_dir}", file=sys.stderr)
         return 1
     t = layer_cells(args.trim, args.grid_n)
-    print("snap load  L_z/h  slip/h | DEM    | whole: centre walls | trimmed: centre walls "
-          "exact" + (" | K_ii centre ; walls [m^2/(Pa s)]" if args.solve else ""))
+    print("snap load  L_z/h  slip/h | DEM    | whole: centre walls per-axis | trimmed: centre "
+          "walls exact per-axis exact" + (" | K_ii centre ; walls ; per-axis [m^2/(Pa s)]"
+                                         if args.solve else ""))
     for path in paths:
         snap = read_snapshot(path)
         row, ks = {}, []
-        for anchor in ("centre", "walls"):
-            grid = voxel_grid(snap.box_lo, snap.box_hi, args.grid_n, anchor=anchor)
+        for anchor in ("centre", "walls", "per-axis"):
+            spacing = "per-axis" if anchor == "per-axis" else "cubic"
+            grid = voxel_grid(snap.box_lo, snap.box_hi, args.grid_n,
+                              anchor="centre" if anchor == "per-axis" else anchor,
+                              spacing=spacing)
             solid = voxelize(snap.positions, snap.radii, grid)
             dom = pore_geometry(solid, 2, args.trim, args.pad, grid_n=args.grid_n,
                                 connectivity=False)
@@ -83,15 +91,17 @@ def main(argv: list[str] | None = None) -> int:
             if args.solve:
                 ks.append(np.array2string(k_diag(solid, grid.voxel_size, args), precision=4))
         grid = row["walls"][2]
-        h = grid.voxel_size
+        h = grid.voxel_size[0]
         exact = exact_trimmed_porosity(snap, h, t, args.fine)
+        exact_pa = exact_trimmed_porosity(snap, row["per-axis"][2].voxel_size, t, args.fine)
         load = float(snap.attrs.get("load_kpa", np.nan))
         print(f"{path.stem[5:]:>4} {load:5.0f}{snap.attrs.get('branch', '')} "
               f"{(snap.box_hi[2] - snap.box_lo[2]) / h:6.2f} {grid.slip[2] / h:+6.2f} | "
               f"{float(snap.attrs.get('porosity', np.nan)):.4f} | "
-              f"{row['centre'][0]:.4f} {row['walls'][0]:.4f} | "
-              f"{row['centre'][1]:.4f} {row['walls'][1]:.4f} {exact:.4f}"
-              + (f" | {ks[0]} ; {ks[1]}" if args.solve else ""), flush=True)
+              f"{row['centre'][0]:.4f} {row['walls'][0]:.4f} {row['per-axis'][0]:.4f} | "
+              f"{row['centre'][1]:.4f} {row['walls'][1]:.4f} {exact:.4f} "
+              f"{row['per-axis'][1]:.4f} {exact_pa:.4f}"
+              + (f" | {ks[0]} ; {ks[1]} ; {ks[2]}" if args.solve else ""), flush=True)
     return 0
 
 

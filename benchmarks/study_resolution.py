@@ -46,7 +46,7 @@ def k_at(snap, n: int, axis: int) -> tuple[float, float, float, int, float]:
     up = upscale([SolveFields(res.pressure, tuple(res.velocity), dom.fluid, axis,
                               grid.voxel_size, dom.pad_cells)])
     k = float(to_paper_units(up.K_diag[axis], PAPER_BOX_LENGTH, 1.0))
-    return k, float(dom.porosity["trimmed"]), grid.voxel_size, res.iterations, secs
+    return k, float(dom.porosity["trimmed"]), max(grid.voxel_size), res.iterations, secs
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,6 +5,17 @@ are 1 (the inflow peak velocity, or the body force, is 1). :mod:`flowup.flow.sol
 scales the solution back to SI units, which makes the scaling laws of the paper (§5.3)
 hold exactly.
 
+Anisotropic cells (``spacing``, config ``pore.spacing: per-axis``): the length unit is
+``h0 = (h_x h_y h_z)^(1/3)`` and the cell edges are ``r_d = h_d / h0`` with
+``r_x r_y r_z = 1`` (:func:`spacing_ratios`), so every cell still has volume 1. Each
+momentum row is the finite-volume balance over its (unit-volume) control volume: a
+coupling to the neighbour along ``e`` (and every ghost/wall coefficient of that
+direction, including the sub-voxel ``1/theta``) is multiplied by ``1/r_e^2``, the
+gradient of component ``d`` by the face area ``1/r_d``; the continuity row is the flux
+balance ``sum_d (1/r_d)(u_right - u_left)``. The matrix stays symmetric, ``G^T`` is
+still minus the (volume-weighted) divergence, and for cubes (``r = 1``) everything is
+as below. Coordinates below are in cells of the axis concerned.
+
 Grid conventions (shared with :class:`flowup.flow.StokesResult`)
 -----------------------------------------------------------------
 * Cells ``(i, j, k)`` of the ``(nx, ny, nz)`` array; cell ``(i, j, k)`` occupies
