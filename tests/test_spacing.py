@@ -254,3 +254,27 @@ def test_upscaling_averages_use_the_edge_of_each_axis(formula):
                                    rtol=1e-12)
         np.testing.assert_allclose(avg.pressure_gradient, -g, rtol=0.15)
     np.testing.assert_allclose(avg.velocity, [1e-3, 2e-3, 3e-3], rtol=1e-12)
+
+
+def test_readers_accept_the_old_scalar_voxel_size_or_fail_clearly(tmp_path):
+    from flowup.io import ArtifactError, read_artifact, write_artifact
+    from flowup.pore.io import read_fluid, read_solid, voxel_size_of
+
+    solid = np.zeros((4, 4, 3), dtype=bool)
+    old = write_artifact(tmp_path / "solid_old.h5",
+                         {"solid": (solid, "bool"), "voxel_size": (2e-5, "m"),
+                          "origin": (np.zeros(3), "m")})
+    assert read_solid(old).voxel_size == (2e-5, 2e-5, 2e-5)
+    # flow artifacts of before kept voxel_size as a root attribute
+    art = write_artifact(tmp_path / "stokes_old.h5", {"fluid": (~solid, "bool")},
+                         attrs={"voxel_size": 3e-5})
+    assert voxel_size_of(read_artifact(art)) == (3e-5, 3e-5, 3e-5)
+    bad = write_artifact(tmp_path / "fluid_bad.h5",
+                         {"fluid": (~solid, "bool"), "voxel_size": (np.ones(2), "m"),
+                          "origin": (np.zeros(3), "m")},
+                         attrs={"axis": 0, "trim_cells": 1, "pad_cells": 1})
+    with pytest.raises(ArtifactError, match="fluid_bad.h5.*voxel_size"):
+        read_fluid(bad)
+    none = write_artifact(tmp_path / "none.h5", {"fluid": (~solid, "bool")})
+    with pytest.raises(ArtifactError, match="none.h5: no 'voxel_size'"):
+        voxel_size_of(read_artifact(none))
