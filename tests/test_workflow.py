@@ -230,7 +230,10 @@ def test_richardson_estimate_from_a_finer_grid(run):
     art_c = read_artifact(run / "results" / "A" / "upscale" / "K_02.h5")
     art_f = read_artifact(fine / "upscale" / "K_02.h5")
     k_c, k_f = 1e4 * art_c["K_diag"][0], 1e4 * art_f["K_diag"][0]
-    r = art_c.attrs["voxel_size"] / art_f.attrs["voxel_size"]
+    # per-axis cells (pore.spacing default): the same refinement on every axis
+    ratios = art_c["voxel_size"] / art_f["voxel_size"]
+    assert art_c.units["voxel_size"] == "m" and np.ptp(ratios) < 1e-9 * ratios[0]
+    r = float(ratios[0])
     assert row["order"] == 1.0 and row["ratio"] == pytest.approx(r, rel=1e-9)
     assert row["K11_fine"] == pytest.approx(k_f, rel=1e-9) and k_f != k_c
     assert row["K11_extrapolated"] == pytest.approx(k_f + (k_f - k_c) / (r - 1), rel=1e-9)
