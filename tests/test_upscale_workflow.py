@@ -112,7 +112,9 @@ def test_comparison_chain_runs_through_the_main_rules(run):
     path prefix comparison/{conv}/n16/ and that convention's stage keys."""
     comp = run / "results/A/comparison"
     solid = read_artifact(comp / "n16/pore/solid_01.h5")
-    assert solid["solid"].shape == (16, 16, 15) and solid.attrs["grid_n"] == 16
+    # per-axis spacing (the default): grid_n cells along every edge of the DEM box
+    assert solid["solid"].shape == (16, 16, 16) and solid.attrs["grid_n"] == 16
+    assert solid.attrs["spacing"] == "per-axis"
     cleanup = {"as-printed": "none", "hybge-flow3d": "hybge-flow3d"}
     for conv, formula in (("as-printed", "eq19"), ("hybge-flow3d", "hybge-flow3d")):
         chain = comp / conv / "n16"

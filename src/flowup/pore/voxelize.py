@@ -233,7 +233,7 @@ def voxelize(positions: ArrayLike, radii: ArrayLike, grid: VoxelGrid) -> np.ndar
     >>> import numpy as np
     >>> grid = voxel_grid([0, 0, 0], [1e-3, 1e-3, 1e-3], 10)
     >>> grid.shape, grid.voxel_size
-    ((10, 10, 10), 0.0001)
+    ((10, 10, 10), (0.0001, 0.0001, 0.0001))
     >>> solid = voxelize([[5e-4, 5e-4, 5e-4]], [3e-4], grid)
     >>> int(solid.sum()), round(1 - float(solid.mean()), 3)
     (136, 0.864)
