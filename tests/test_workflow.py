@@ -393,7 +393,8 @@ def test_slurm_profile_dem_ranks_are_mpi_tasks(tmp_path):
     from flowup.config import resolve_cases
     from flowup.dem.packing import estimate_memory_mb
 
-    mem = estimate_memory_mb(resolve_cases(cfg)["A"]["dem"], 3)
+    # LIGGGHTS estimate + the job's Python (DEM_JOB_PYTHON_MB in workflow/rules/dem.smk)
+    mem = estimate_memory_mb(resolve_cases(cfg)["A"]["dem"], 3) + 500
     for body in dem.values():
         assert "threads: 3" in body
         assert "tasks=3," in body and "cpus_per_task=1," in body and "mpi=srun" in body

@@ -49,7 +49,7 @@ t0=$(date +%s)
 # status every 10 s instead of 40 (short test jobs); keep the job logs; efficiency report
 if ! (cd "$WORK/slurm" && nice snakemake --profile profiles/slurm \
         --slurm-init-seconds-before-status-checks 10 --slurm-keep-successful-logs \
-        --slurm-efficiency-report --slurm-efficiency-report-path "$WORK/efficiency.csv" \
+        --slurm-efficiency-report --slurm-efficiency-report-path "$WORK/efficiency" \
         "${targets[@]}") >"$WORK/slurm.log" 2>&1; then
   tail -n 60 "$WORK/slurm.log"
   echo "SLURM run failed: $WORK/slurm.log" >&2
@@ -58,11 +58,13 @@ fi
 grep -E "^rule |submitted to the cluster|steps \(100%\) done" "$WORK/slurm.log" | sort | uniq -c | sort -rn || true
 t1=$(date +%s)
 
-fmt=JobID%8,Comment%36,State%10,AllocCPUS%5,NTasks%6,ReqMem%8,MaxRSS%10,Elapsed%10
+# Comment = the plugin's rule and wildcards (JobName is the workflow run id)
+fmt=JobID%8,Comment%36,State%10,AllocCPUS%5,NTasks%6,ReqMem%8,MaxRSS%10,Elapsed%10,TotalCPU%10
 {
   echo "# sacct -S $start (jobs, -X)"
   sacct -X -S "$start" -o "$fmt"
-  echo "# sacct -S $start (steps: batch = the rule's Python, N = srun steps of LIGGGHTS)"
+  echo "# sacct -S $start (steps: batch = the job's Snakemake, with the rule's Python for MPI jobs;"
+  echo "#   .0 = the srun step: the rule's Python, or LIGGGHTS on the ranks for MPI jobs)"
   sacct -S "$start" -o "$fmt"
 } | tee "$WORK/sacct.txt"
 

@@ -15,10 +15,18 @@ def dem_protocol(case):
     return {k: v for k, v in dem.items() if k not in ("loads_kpa", "ranks")}
 
 
+# The job's own Python on top of LIGGGHTS: on a cluster, Snakemake inside the job (~190 MB)
+# and the rule's script (~170 MB) run beside the ranks; measured 456 MB for the two in the
+# batch step of a 2-rank SLURM job (docs/cluster.md, "Measured run").
+DEM_JOB_PYTHON_MB = 500
+
+
 def dem_mem_mb(case, ranks):
+    """Memory reservation of a DEM job, MB: LIGGGHTS and its launcher (estimate per rank,
+    from the sphere count) plus the job's Python processes."""
     from flowup.dem.packing import estimate_memory_mb
 
-    return estimate_memory_mb(case_cfg(case, "dem"), ranks)
+    return estimate_memory_mb(case_cfg(case, "dem"), ranks) + DEM_JOB_PYTHON_MB
 
 
 rule dem_packing:
