@@ -39,6 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("snapshot")
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 125, 150])
     ap.add_argument("--axis", choices=list(AXES), default="x")
+    ap.add_argument("--boundaries", nargs="+", choices=("staircase", "subvoxel"),
+                    default=["staircase", "subvoxel"],
+                    help="boundaries to solve (default both; the ratios need both)")
     args = ap.parse_args(argv)
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]
@@ -59,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         corner = np.asarray(grid.origin) + dom.trim_cells * h
         corner[axis] -= dom.pad_cells * h
         cost = {}
-        for boundary in ("staircase", "subvoxel"):
+        for boundary in args.boundaries:
             surface = None
             base = _PeakRSS()._rss() / 2**20
             t0, c0 = time.perf_counter(), time.process_time()
@@ -81,20 +84,24 @@ def main(argv: list[str] | None = None) -> int:
                   f"{res.iterations:4d} {secs:7.1f} {cpu:7.1f} {res.peak_memory_mb:8.0f} "
                   f"{res.peak_memory_mb - base:7.0f}", flush=True)
             del res, up, surface
-        ratios.append((n, cost["subvoxel"][0] / cost["staircase"][0],
-                       cost["subvoxel"][1] / cost["staircase"][1]))
+        if len(cost) == 2:
+            ratios.append((n, cost["subvoxel"][0] / cost["staircase"][0],
+                           cost["subvoxel"][1] / cost["staircase"][1]))
     sizes = sorted(args.sizes)
     if len(sizes) >= 3:
         print("\nobserved order of consecutive triples (NaN: oscillating or flat):")
         for i in range(len(sizes) - 2):
             parts = [f"  N = {sizes[i]}/{sizes[i + 1]}/{sizes[i + 2]}:"]
             for b, rows in ks.items():
+                if not rows:
+                    continue
                 (hc, kc), (hm, km), (hf, kf) = rows[i : i + 3]
                 p = observed_order(kc, km, kf, hc / hm, hm / hf)
                 parts.append(f"{b} p = {p:.3f} (K change {sizes[i]} -> {sizes[i + 2]}: "
                              f"{kf / kc - 1:+.4f})")
             print(" ".join(parts))
-    print("\nsubvoxel / staircase (same process, same domain):")
+    if ratios:
+        print("\nsubvoxel / staircase (same process, same domain):")
     for n, tr, mr in ratios:
         print(f"  N = {n}: CPU time x{tr:.3f}, process peak RSS x{mr:.3f} (subvoxel runs "
               "second: its peak bounds the memory it needs)")
