@@ -317,12 +317,17 @@ def test_with_conventions_and_comparison_grid():
 
 # --- artifacts, fit table, summary ------------------------------------------------------------
 def test_K_artifacts_record_conventions_through_table_and_summary(tmp_path):
-    import pandas as pd
 
     from flowup.fit.io import build_table, record_from_conductivity
     from flowup.report.paper import load_reference
     from flowup.report.summary import Document, conventions_comparison
-    from flowup.upscale.io import SolveInfo, read_conductivity, write_comparison, write_conductivity
+    from flowup.upscale.io import (
+        SolveInfo,
+        read_comparison_table,
+        read_conductivity,
+        write_comparison,
+        write_conductivity,
+    )
 
     p, u, fluid, h, _, _ = slit()
     s = SolveFields(p, tuple(u), fluid, 0, h)
@@ -346,7 +351,8 @@ def test_K_artifacts_record_conventions_through_table_and_summary(tmp_path):
     k = [a["K_diag"][0] for a in arts]
     assert comp["K11_factor"].tolist() == pytest.approx([1.0, k[1] / k[0]])
     assert comp["grid_n"].tolist() == [40, 40]
-    back = pd.read_csv(tmp_path / "c.csv", dtype={"snap": str})
+    back = read_comparison_table(tmp_path / "c.csv")
+    assert back["K11"].tolist() == pytest.approx(comp["K11"].tolist(), rel=1e-9)
     doc = Document("t")
     doc.add(conventions_comparison({"A": back}, load_reference()))
     md = doc.to_markdown()

@@ -9,8 +9,13 @@ import pytest
 from test_flow_mac import DUCT, periodic_kappa
 
 from flowup.flow import geometries as geo
-from flowup.io import Artifact, read_artifact
-from flowup.upscale.io import richardson_entry, richardson_table, write_richardson
+from flowup.io import Artifact, ArtifactError, read_artifact
+from flowup.upscale.io import (
+    read_richardson_table,
+    richardson_entry,
+    richardson_table,
+    write_richardson,
+)
 from flowup.upscale.richardson import observed_order, richardson
 
 
@@ -94,5 +99,13 @@ def test_entry_table_and_artifact(tmp_path):
     np.testing.assert_allclose(art["02/K_extrapolated"], np.diag([1.2e-9, 1.32e-9, 1.08e-9]))
     assert art.units["02/K_gci_fine"] == "1" and not art.attrs["all_converged"]
     assert (tmp_path / "r.csv").read_text().startswith("snap,load_kpa,branch,ratio,order")
+    back = read_richardson_table(tmp_path / "r.csv")
+    assert back.loc[0, "snap"] == "02" and back.loc[0, "K11_extrapolated"] == pytest.approx(
+        table.loc[0, "K11_extrapolated"], rel=1e-9)
+    (tmp_path / "bad.csv").write_text("snap,load_kpa\n02,100\n")
+    with pytest.raises(ArtifactError, match=r"bad\.csv: not a Richardson table.*ratio"):
+        read_richardson_table(tmp_path / "bad.csv")
+    with pytest.raises(ArtifactError, match="missing.csv: Richardson table does not exist"):
+        read_richardson_table(tmp_path / "missing.csv")
     with pytest.raises(ValueError, match="not finer"):
         richardson_entry(fine, coarse, 1.0)

@@ -25,6 +25,7 @@ from flowup.report import figures as F
 from flowup.report.data import read_case_fit, read_case_table, read_solves
 from flowup.report.paper import PaperReference, load_reference
 from flowup.report.summary import build_summary
+from flowup.upscale.io import read_comparison_table, read_richardson_table
 
 log = logging.getLogger("flowup.report")
 
@@ -232,16 +233,6 @@ def _write_atomic(path: Path, text: str) -> None:
     write_atomic(path, lambda tmp: tmp.write_text(text))
 
 
-def _read_csv(path: PathLike) -> pd.DataFrame:
-    """A CSV of the upscale stage (Richardson estimate, conventions table)."""
-    try:
-        return pd.read_csv(path, dtype={"snap": str})
-    except FileNotFoundError:
-        raise ArtifactError(f"{path}: table does not exist") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ArtifactError(f"{path}: cannot parse table: {exc}") from exc
-
-
 def make_summary(
     table_paths: Mapping[str, PathLike],
     fit_paths: Mapping[str, PathLike],
@@ -281,8 +272,8 @@ def make_summary(
     cases = {s: read_metrics(p) for s, p in (biot_case_paths or {}).items()}
     solves = read_solves(stokes_paths) if stokes_paths is not None else None
     prov = {**versions(), **dict(provenance or {})}
-    rich = {c: _read_csv(p) for c, p in (richardson_paths or {}).items()}
-    comp = {c: _read_csv(p) for c, p in (comparison_paths or {}).items()}
+    rich = {c: read_richardson_table(p) for c, p in (richardson_paths or {}).items()}
+    comp = {c: read_comparison_table(p) for c, p in (comparison_paths or {}).items()}
     doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, rich, comp)
     out_md = Path(out_md)
     out_md.parent.mkdir(parents=True, exist_ok=True)
