@@ -176,7 +176,7 @@ def test_read_fit_table_round_trip(tmp_path):
     pd.DataFrame({"porosity": [0.3]}).to_csv(tmp_path / "other.csv", index=False)
     with pytest.raises(TableError, match="other.csv.*missing column"):
         read_fit_table(tmp_path / "other.csv")
-    with pytest.raises(TableError, match="none.csv: table does not exist"):
+    with pytest.raises(TableError, match="none.csv: fit-stage table does not exist"):
         read_fit_table(tmp_path / "none.csv")
 
 

@@ -138,6 +138,61 @@ def _as_attr(value: Any) -> Any:
     return value
 
 
+def read_json(path: str | os.PathLike, what: str) -> Any:
+    """The JSON document of a stage's artifact; ``what`` names it in errors.
+
+    Raises
+    ------
+    ArtifactError
+        Naming the file when it is missing or not readable JSON.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> p = Path(tempfile.mkdtemp()) / "fit.json"
+    >>> try:
+    ...     read_json(p, "fit")
+    ... except ArtifactError as exc:
+    ...     print(str(exc).endswith("fit.json: fit does not exist"))
+    True
+    >>> _ = p.write_text('{"alpha": 6.1}')
+    >>> read_json(p, "fit")
+    {'alpha': 6.1}
+    """
+    p = Path(path)
+    try:
+        return json.loads(p.read_text())
+    except FileNotFoundError:
+        raise ArtifactError(f"{p}: {what} does not exist") from None
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ArtifactError(f"{p}: not a readable JSON {what}: {exc}") from exc
+
+
+def read_csv_table(path: str | os.PathLike, what: str, required: tuple[str, ...] | list[str],
+                   dtype: Mapping[str, Any] | None = None,
+                   error: type[Exception] = ArtifactError):
+    """A CSV table of a stage (pandas DataFrame) with the columns its writer writes.
+
+    Raises
+    ------
+    ArtifactError (or ``error``)
+        Naming the file when it is missing, unparsable or lacks one of ``required``.
+    """
+    import pandas as pd
+
+    p = Path(path)
+    try:
+        table = pd.read_csv(p, dtype=dict(dtype or {}))
+    except FileNotFoundError:
+        raise error(f"{p}: {what} table does not exist") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise error(f"{p}: cannot parse the {what} table: {exc}") from exc
+    missing = [c for c in required if c not in table.columns]
+    if missing:
+        raise error(f"{p}: not a {what} table, missing column(s) {missing}")
+    return table
+
+
 def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any],
                  tmp_suffix: str = ".tmp") -> Path:
     """Call ``write(tmp)`` on a temporary name beside ``path``, then rename it to ``path``:

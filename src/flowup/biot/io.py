@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from flowup.biot.solver import SERIES_UNITS, BiotResult, metrics
-from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
+from flowup.io import ArtifactError, read_artifact, read_json, write_artifact, write_atomic
 from flowup.io import provenance as _provenance
 
 _METRIC_UNITS = {
@@ -247,12 +247,7 @@ def read_metrics(path: str | os.PathLike) -> BiotMetrics:
         Naming the file when it is missing, not JSON or lacks a key.
     """
     p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ArtifactError(f"{p}: Biot result does not exist") from None
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ArtifactError(f"{p}: not a readable JSON Biot result: {exc}") from exc
+    data = read_json(p, "Biot result")
     names = [f.name for f in dataclasses.fields(BiotMetrics)]
     try:
         values = {k: data[k] for k in names}

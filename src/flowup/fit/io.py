@@ -34,7 +34,14 @@ import pandas as pd
 
 from flowup.fit.carman_kozeny import COMPONENTS, CKFit, CKFitSet, PowerLawFit, ReferenceState
 from flowup.fit.units import SI_UNITS
-from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
+from flowup.io import (
+    ArtifactError,
+    read_artifact,
+    read_csv_table,
+    read_json,
+    write_artifact,
+    write_atomic,
+)
 from flowup.io import provenance as _provenance
 
 TENSOR_COLUMNS = ("K11", "K22", "K33", "K12", "K13", "K21", "K23", "K31", "K32")
@@ -292,15 +299,7 @@ def read_fit_table(path: str | os.PathLike) -> pd.DataFrame:
     """
     p = Path(path)
     dtype = dict.fromkeys(_TEXT_COLUMNS, str)
-    try:
-        df = pd.read_csv(p, dtype=dtype)
-    except FileNotFoundError:
-        raise TableError(f"{p}: table does not exist") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise TableError(f"{p}: cannot parse table: {exc}") from exc
-    missing = [c for c in TABLE_COLUMNS if c not in df.columns]
-    if missing:
-        raise TableError(f"{p}: not a fit-stage table, missing column(s) {missing}")
+    df = read_csv_table(p, "fit-stage", TABLE_COLUMNS, dtype=dtype, error=TableError)
     for col in ("converged", "converged_x", "converged_y", "converged_z"):
         if df[col].dtype != bool:
             raise TableError(f"{p}: column {col!r} is not boolean (True/False)")
@@ -479,12 +478,7 @@ def read_fit(path: str | os.PathLike) -> FitArtifact:
         writes (the message names the key).
     """
     p = Path(path)
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise ArtifactError(f"{p}: fit does not exist") from None
-    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ArtifactError(f"{p}: not a readable JSON fit: {exc}") from exc
+    data = read_json(p, "fit")
     try:
         ref = data["reference"]
         fits = CKFitSet(

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from flowup.fit.units import PAPER_BOX_LENGTH, PAPER_UNITS, SI_UNITS, to_paper_units
-from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
+from flowup.io import read_artifact, read_csv_table, write_artifact, write_atomic
 from flowup.pore.geometry import AXIS_NAMES
 from flowup.pore.io import voxel_size_of
 from flowup.upscale.darcy import Upscaled
@@ -363,22 +363,6 @@ def write_comparison(path: str | os.PathLike, csv_path: str | os.PathLike, arts:
     return table
 
 
-def _read_table(path: str | os.PathLike, what: str, required: tuple[str, ...]):
-    import pandas as pd
-
-    try:
-        table = pd.read_csv(path, dtype={"snap": str})
-    except FileNotFoundError:
-        raise ArtifactError(f"{path}: {what} table does not exist") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise ArtifactError(f"{path}: cannot parse the {what} table: {exc}") from exc
-    missing = [c for c in required if c not in table.columns]
-    if missing:
-        raise ArtifactError(f"{path}: not a {what} table of flowup.upscale.io "
-                            f"(missing columns {missing})")
-    return table
-
-
 _K_COLUMNS = tuple(f"K{i}{i}" for i in (1, 2, 3))
 
 
@@ -394,7 +378,7 @@ def read_richardson_table(path: str | os.PathLike):
                 "porosity_fine", "converged") + tuple(
         f"{k}_{q}" for k in _K_COLUMNS
         for q in ("coarse", "fine", "extrapolated", "rel_error_fine", "gci_fine"))
-    return _read_table(path, "Richardson", required)
+    return read_csv_table(path, "Richardson", required, dtype={"snap": str})
 
 
 def read_comparison_table(path: str | os.PathLike):
@@ -408,4 +392,4 @@ def read_comparison_table(path: str | os.PathLike):
     required = ("snap", "load_kpa", "branch", "conventions", "grid_n", "voxel_size",
                 "porosity", "porosity_rule_I", "porosity_connected", "porosity_domain",
                 "converged") + _K_COLUMNS + tuple(f"{k}_factor" for k in _K_COLUMNS)
-    return _read_table(path, "conventions comparison", required)
+    return read_csv_table(path, "conventions comparison", required, dtype={"snap": str})
