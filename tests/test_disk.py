@@ -97,7 +97,7 @@ def test_the_message_gives_estimate_free_space_and_keys(cfg):
     msg = disk.check_free_space(est, 1.0e9, "results/")
     assert msg is not None
     assert disk.human(est.required) in msg and "results/ has 1.00 GB free" in msg
-    for key in ("flow.keep_fields", "richardson.snapshots", "grid_n", "disk_check=false"):
+    for key in ("flow.keep_fields", "richardson.snapshots", "grid_n", "disk_check=False"):
         assert key in msg, key
 
 

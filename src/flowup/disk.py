@@ -323,4 +323,4 @@ def check_free_space(est: DiskEstimate, free: float, where: str = "results/") ->
     return (f"not enough disk space for this run: it still writes about {human(est.permanent)}"
             f" ({stages}) plus up to {human(est.transient)} of temporary flow fields, "
             f"{human(est.required)} in all, but {where} has {human(free)} free. To reduce "
-            f"it: {'; '.join(hints)}. To run anyway: --config disk_check=false.")
+            f"it: {'; '.join(hints)}. To run anyway: --config disk_check=False.")

@@ -357,7 +357,8 @@ properties:
     description: >-
       before a run starts, estimate the bytes its missing artifacts will take (from the
       grid size; flowup.disk) and stop with the estimate when results/ has less free
-      space; `--config disk_check=false` skips the check
+      space; `--config disk_check=False` skips the check (Snakemake reads only True and
+      False as booleans on the command line)
   viewable:
     type: object
     additionalProperties: false
