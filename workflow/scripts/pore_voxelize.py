@@ -29,7 +29,7 @@ log.info("rule I: porosity %.6f (DEM snapshot: %s) in %.2f s", por,
 write_solid(
     sm.output[0], solid, grid, snap, cfg["grid_n"],
     provenance(case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()), config=cfg),
-    anchor=anchor,
+    anchor=anchor, spacing=cfg["spacing"],
 )
 log.info("wrote %s", sm.output[0])
 for xdmf in write_stage_viewables(sm.config, "pore", sm.output):

@@ -37,7 +37,7 @@ import numpy as np
 from flowup.dem.snapshot import Snapshot
 from flowup.io import ArtifactError, read_artifact, write_artifact
 from flowup.pore.geometry import AXIS_NAMES, POROSITY_STEPS, FluidDomain
-from flowup.pore.voxelize import VoxelGrid, edges
+from flowup.pore.voxelize import GRID_ANCHORS, SPACINGS, VoxelGrid, edges
 
 SNAPSHOT_ATTRS = ("load_kpa", "branch", "removal_set")
 VOXEL_BOX_RULES = {
@@ -83,24 +83,26 @@ def write_solid(
     grid_n: int,
     provenance_attrs: Mapping[str, Any] | None = None,
     anchor: str = "centre",
+    spacing: str = "cubic",
 ) -> Path:
     """Write ``solid_{snap}.h5`` (rule-I grid of a snapshot).
 
-    ``anchor`` is the placement ``grid`` was made with (:func:`flowup.pore.voxel_grid`),
-    recorded as the attrs ``grid_anchor`` and ``voxel_box``.
+    ``anchor`` and ``spacing`` are what ``grid`` was made with
+    (:func:`flowup.pore.voxel_grid`), recorded as the attrs ``grid_anchor``, ``spacing``
+    and ``voxel_box`` (the anchor does not apply to per-axis cells).
     """
-    if anchor not in VOXEL_BOX_RULES:
-        raise ValueError(f"anchor must be one of {tuple(VOXEL_BOX_RULES)}, got {anchor!r}")
+    if anchor not in GRID_ANCHORS:
+        raise ValueError(f"anchor must be one of {GRID_ANCHORS}, got {anchor!r}")
+    if spacing not in SPACINGS:
+        raise ValueError(f"spacing must be one of {SPACINGS}, got {spacing!r}")
     por = 1.0 - float(np.count_nonzero(solid)) / solid.size
     # load_kpa is a dataset of the snapshot, branch and removal_set root attributes
     attrs: dict[str, Any] = {"load_kpa": float(snapshot.load_kpa)}
     attrs.update(_plain({k: snapshot.attrs[k] for k in SNAPSHOT_ATTRS[1:]
                          if k in snapshot.attrs}))
     attrs["snapshot_porosity"] = float(snapshot.porosity)
-    cubic = len(set(grid.voxel_size)) == 1 or anchor == "walls"
-    attrs.update(grid_n=int(grid_n), grid_anchor=anchor,
-                 spacing="cubic" if cubic else "per-axis",
-                 voxel_box=VOXEL_BOX_RULES[anchor if cubic else "per-axis"],
+    attrs.update(grid_n=int(grid_n), grid_anchor=anchor, spacing=spacing,
+                 voxel_box=VOXEL_BOX_RULES["per-axis" if spacing == "per-axis" else anchor],
                  rule="I (cell centre in a sphere)")
     return write_artifact(
         path,
