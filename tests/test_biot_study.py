@@ -21,12 +21,13 @@ from flowup.biot import (
 )
 from flowup.biot.cli import main
 from flowup.biot.io import read_metrics, read_result, write_metrics, write_result
-from flowup.biot.study import example_dir, example_names
+from flowup.biot.study import example_names
+from flowup.data import biot_examples_dir
 from flowup.fit import PermeabilityExtrapolationWarning, PermeabilityTable
 from flowup.fit.io import build_table, write_table
 from flowup.io import ArtifactError
 
-CONFIG = example_dir()
+CONFIG = biot_examples_dir()
 
 BASE = {
     "length": 1.0, "M": 20, "tau": 0.01, "t_end": 0.5, "lambda": 2.8846e7, "mu": 1.9231e7,
@@ -204,7 +205,7 @@ def test_example_names_are_the_shipped_studies():
     assert {"ex61_ck0", "ex61_ck5", "ex61_ck7", "ex63_soft", "ex63_stiff"} <= set(names)
     assert names == sorted(names)
     for name in names:
-        assert load_study(example_dir() / f"{name}.yaml").name == name
+        assert load_study(biot_examples_dir() / f"{name}.yaml").name == name
 
 
 def test_cli_json_and_output(tmp_path, capsys):

@@ -6,10 +6,10 @@ import pandas as pd
 import pytest
 
 from flowup.biot import load_study, metrics
-from flowup.biot.study import example_dir
+from flowup.data import biot_examples_dir
 from flowup.report.paper import shipped_reference_dir
 
-CONFIG = example_dir()
+CONFIG = biot_examples_dir()
 REF = shipped_reference_dir()
 
 

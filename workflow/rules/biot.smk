@@ -1,6 +1,6 @@
 # Biot stage (paper §6): Examples 6.1-6.3 and Example 6.1 driven by each case's kappa(eta).
 
-from flowup.biot.study import example_dir as _biot_example_dir
+from flowup.data import biot_examples_dir as _biot_example_dir
 from flowup.biot.study import example_names as _biot_example_names
 
 BIOT = config.get("biot", {})

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from flowup.biot.io import write_result
 from flowup.biot.solver import metrics
-from flowup.biot.study import StudyError, load_study
+from flowup.biot.study import StudyError, example_names, load_study
 from flowup.data import biot_examples_dir
 from flowup.io import ArtifactError, provenance
 
@@ -30,7 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Run a 1D nonlinear Biot study (paper §6): P1 displacement, cell-centred "
         "pressure, RT0/CCFD flux, backward Euler, time-lagged kappa(eta).",
     )
-    shipped = ", ".join(sorted(p.stem for p in biot_examples_dir().glob("*.yaml")))
+    shipped = ", ".join(example_names())
     parser.add_argument("study", help="study YAML file (see docs/biot.md), or the name of a "
                         f"shipped example: {shipped}")
     parser.add_argument("--json", action="store_true", help="print one JSON object")

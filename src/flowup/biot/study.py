@@ -409,25 +409,16 @@ def _build(raw: Any, path: Path | None) -> Study:
     )
 
 
-def example_dir() -> Path:
-    """Directory of the shipped Biot example studies (package data ``flowup/data/biot``;
-    ``config/biot`` in a checkout links to it).
-
-    The one place the Biot stage asks for the examples; :func:`example_names` and the
-    workflow (``workflow/rules/biot.smk``) go through it.
-    """
-    return biot_examples_dir()
-
-
 def example_names() -> list[str]:
-    """Names of the shipped Biot example studies (file stems, sorted).
+    """Names of the shipped Biot example studies (file stems in
+    :func:`flowup.data.biot_examples_dir`, sorted).
 
     Examples
     --------
     >>> "ex61_ck7" in example_names()
     True
     """
-    return sorted(p.stem for p in example_dir().glob("*.yaml"))
+    return sorted(p.stem for p in biot_examples_dir().glob("*.yaml"))
 
 
 def case_study(base: Mapping[str, Any], fit: CKFit, name: str) -> dict[str, Any]:

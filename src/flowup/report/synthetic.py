@@ -147,9 +147,9 @@ def write_biot(h5_path: str | os.PathLike, study: str = "ex61_ck0", M: int = 10,
 
     from flowup.biot import load_study
     from flowup.biot.io import write_metrics, write_result
-    from flowup.biot.study import example_dir
+    from flowup.data import biot_examples_dir
 
-    cfg = yaml.safe_load((example_dir() / f"{study}.yaml").read_text())
+    cfg = yaml.safe_load((biot_examples_dir() / f"{study}.yaml").read_text())
     st = load_study({**cfg, "M": M, "tau": tau})
     res = st.run()
     h5 = Path(h5_path)
