@@ -231,3 +231,20 @@ def test_snapshot_info_and_the_deprecated_name():
                       config.SnapshotInfo("03", 3, 200.0, "U")]
     with pytest.warns(FutureWarning, match="use flowup.config.SnapshotInfo"):
         assert config.Snapshot is config.SnapshotInfo
+
+
+def test_run_cases_selects_cases_and_the_dem_they_derive_from(cfg):
+    """run_cases keeps the named cases and the DEM case a derived case takes its snapshots
+    from (D.r -> D), in the config's order."""
+    selected = resolve_cases({**cfg, "run_cases": ["D.r", "C"]})
+    assert list(selected) == ["C", "D", "D.r"]
+    assert selected["D.r"]["parent"] == "D"
+    # the selection changes nothing of the resolved case
+    assert selected["C"] == resolve_cases(cfg)["C"]
+
+
+def test_run_cases_unknown_name_names_the_key(cfg):
+    with pytest.raises(ConfigError, match=r"run_cases.*'Z'.*defined: \['A'"):
+        resolve_cases({**cfg, "run_cases": ["A", "Z"]})
+    with pytest.raises(ConfigError, match="run_cases"):
+        resolve_cases({**cfg, "run_cases": []})

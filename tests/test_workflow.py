@@ -372,6 +372,22 @@ def test_default_config_dry_run_lists_all_stages_for_all_cases(tmp_path):
         assert f"results/{case}/fit/table.csv" in text
 
 
+def test_run_cases_dry_run_has_only_the_selected_chains(tmp_path):
+    """`--config 'run_cases=[C,D.r]'`: the chains of C, D and D.r (D.r's snapshots come from
+    D's DEM) and a summary over them; nothing of A, B1, B2."""
+    copy_workflow(tmp_path)
+    shutil.copy2(ROOT / "config" / "cases.yaml", tmp_path / "config" / "cases.yaml")
+    out = subprocess.run([SNAKEMAKE, "-n", "--cores", "2", "--config", "run_cases=[C,D.r]"],
+                         cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    text = out.stdout + out.stderr
+    for case in ("C", "D", "D.r"):
+        assert f"results/{case}/fit/table.csv" in text
+    for case in ("A", "B1", "B2"):
+        assert f"results/{case}/" not in text
+    assert re.search(r"^report_summary\s+1", text, re.M)
+
+
 def test_slurm_profile_dry_runs(tmp_path):
     pytest.importorskip("snakemake_executor_plugin_slurm")
     copy_workflow(tmp_path)

@@ -257,7 +257,27 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
         check_richardson(case, out)
         check_comparison(case, out)
         check_keep_fields(case, out)
-    return out
+    return select_cases(out, config.get("run_cases"))
+
+
+def select_cases(cases: dict[str, dict], names: list[str] | None) -> dict[str, dict]:
+    """The resolved cases to run: ``names`` (top-level key ``run_cases``) plus the DEM cases
+    whose snapshots their derived cases use, in the order of ``cases``; all when ``None``.
+
+    >>> cases = {"A": {"parent": None}, "C": {"parent": None}, "D.r": {"parent": "A"}}
+    >>> list(select_cases(cases, ["D.r", "C"]))
+    ['A', 'C', 'D.r']
+    """
+    if names is None:
+        return cases
+    unknown = [n for n in names if n not in cases]
+    if unknown:
+        raise ConfigError(
+            f"key 'run_cases': {unknown} {'is' if len(unknown) == 1 else 'are'} not a case; "
+            f"defined: {sorted(cases)}"
+        )
+    keep = set(names) | {cases[n]["parent"] for n in names if cases[n]["parent"]}
+    return {n: c for n, c in cases.items() if n in keep}
 
 
 def apply_conventions(case: dict[str, Any]) -> dict[str, Any]:

@@ -351,6 +351,15 @@ properties:
     minProperties: 1
     propertyNames: {$ref: "#/$defs/name"}
     additionalProperties: {$ref: "#/$defs/case"}
+  run_cases:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {$ref: "#/$defs/name"}
+    description: >-
+      run only these cases (plus the DEM case each derived case takes its snapshots
+      from); every case is still validated. Absent: all cases. On the command line:
+      `snakemake --cores 2 --config 'run_cases=[A,C]'`
   disk_check:
     type: boolean
     default: true
