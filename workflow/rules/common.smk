@@ -16,6 +16,10 @@ except fcfg.ConfigError as exc:
 validate(config, "../schemas/config.schema.yaml")
 
 VERSION = flowup.__version__
+# Memory floor of a one-CPU Python job, MB: the rule's script with numpy/scipy/h5py (175-325
+# MB measured) plus, on a cluster, Snakemake inside the job (~190 MB); SLURM's --mem counts
+# both (docs/cluster.md, "Measured run"). Each rule adds its arrays on top.
+PYTHON_JOB_MB = 600
 RESULTS = "results"
 LOGS = "logs"
 AXES = ("x", "y", "z")

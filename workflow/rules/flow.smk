@@ -13,7 +13,7 @@ def stokes_mem_mb(w):
     n = int(pore["grid_n"])
     cells = int(n**3 * (1 + pore["pad"]))
     est = estimate_memory_bytes(n_unknowns=int(4 * 0.6 * cells), n_cells=cells) / 2**20
-    return int(min(flow["mem_limit_mb"], 400 + est))
+    return int(min(flow["mem_limit_mb"], PYTHON_JOB_MB + est))
 
 
 def stokes_inputs(w, fluid):

@@ -8,13 +8,13 @@ def pore_cells(w):
 
 
 def voxelize_mem_mb(w):
-    # bool grid + int32 stamping temporaries, plus the interpreter
-    return 400 + 6 * pore_cells(w) // 10**6
+    # bool grid + int32 stamping temporaries
+    return PYTHON_JOB_MB + 6 * pore_cells(w) // 10**6
 
 
 def geometry_mem_mb(w):
-    # bool copies + int32 labels (ndimage.label) per cell, plus the interpreter
-    return 400 + 16 * pore_cells(w) // 10**6
+    # bool copies + int32 labels (ndimage.label) per cell
+    return PYTHON_JOB_MB + 16 * pore_cells(w) // 10**6
 
 
 # Both rules serve every chain (common.smk, `chain`): the main one, the Richardson grid

@@ -10,7 +10,7 @@ def upscale_cells(w):
 
 def upscale_mem_mb(w):
     # one solve in memory at a time: pressure, 3 face arrays, cell velocities, masks
-    return 400 + 90 * upscale_cells(w) // 10**6
+    return PYTHON_JOB_MB + 90 * upscale_cells(w) // 10**6
 
 
 # Serves every chain (common.smk, `chain`).

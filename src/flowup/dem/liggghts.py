@@ -52,7 +52,7 @@ class RunResult:
 MPI_LAUNCHERS = {"mpirun": "-np", "mpiexec": "-np", "srun": "-n"}
 
 
-def command(deck: str, ranks: int = 1, nice: int | None = 10,
+def command(deck: str, ranks: int = 1, nice: int | None = None,
             launcher: str | None = None) -> list[str]:
     """Argument list that runs ``deck`` (a file name in the work directory).
 
@@ -63,7 +63,8 @@ def command(deck: str, ranks: int = 1, nice: int | None = 10,
     ranks : int
         MPI ranks; 1 runs LIGGGHTS directly, without a launcher.
     nice : int, optional
-        Niceness increment.
+        Niceness increment; none by default: the DEM chain is the critical path of a run, and
+        a niced LIGGGHTS gives its core to the Stokes jobs beside it.
     launcher : str, optional
         MPI launcher for ``ranks > 1``: ``"mpirun"`` (the default; ``mpirun -np N``, with
         ``--allow-run-as-root`` as root), ``"mpiexec"`` or ``"srun"`` (``srun -n N``: inside
@@ -98,7 +99,7 @@ def run_deck(
     ranks: int = 1,
     log_name: str = "liggghts.log",
     timeout: float | None = None,
-    nice: int | None = 10,
+    nice: int | None = None,
     progress: Callable[[str], None] | None = None,
     launcher: str | None = None,
 ) -> RunResult:
@@ -120,7 +121,7 @@ def run_deck(
     timeout : float, optional
         Seconds before the run is killed (then it fails).
     nice : int, optional
-        Niceness increment (shared machine).
+        Niceness increment (a shared machine); none by default (:func:`command`).
     progress : callable, optional
         Called with every output line as LIGGGHTS prints it (e.g. to log progress).
     launcher : str, optional

@@ -1,0 +1,630 @@
+"""Vectorised assembly of the MAC (marker-and-cell) Stokes system on a voxel grid.
+
+Everything here is dimensionless: the grid spacing, the viscosity and the velocity scale
+are 1 (the inflow peak velocity, or the body force, is 1). :mod:`flowup.flow.solver`
+scales the solution back to SI units, which makes the scaling laws of the paper (§5.3)
+hold exactly.
+
+Anisotropic cells (``spacing``, config ``pore.spacing: per-axis``): the length unit is
+``h0 = (h_x h_y h_z)^(1/3)`` and the cell edges are ``r_d = h_d / h0`` with
+``r_x r_y r_z = 1`` (:func:`spacing_ratios`), so every cell still has volume 1. Each
+momentum row is the finite-volume balance over its (unit-volume) control volume: a
+coupling to the neighbour along ``e`` (and every ghost/wall coefficient of that
+direction, including the sub-voxel ``1/theta``) is multiplied by ``1/r_e^2``, the
+gradient of component ``d`` by the face area ``1/r_d``; the continuity row is the flux
+balance ``sum_d (1/r_d)(u_right - u_left)``. The matrix stays symmetric, ``G^T`` is
+still minus the (volume-weighted) divergence, and for cubes (``r = 1``) everything is
+as below. Coordinates below are in cells of the axis concerned.
+
+Grid conventions (shared with :class:`flowup.flow.StokesResult`)
+-----------------------------------------------------------------
+* Cells ``(i, j, k)`` of the ``(nx, ny, nz)`` array; cell ``(i, j, k)`` occupies
+  ``[i, i+1] x [j, j+1] x [k, k+1]`` (in units of the voxel size).
+* Pressure lives at cell centres of *active* fluid cells.
+* Velocity component ``d`` lives on faces normal to ``d``. Face ``m`` along ``d`` lies at
+  coordinate ``m`` and separates cell ``m-1`` (its "left" cell) from cell ``m`` (its
+  "right" cell); so cell ``i`` owns faces ``i`` (low side) and ``i+1`` (high side). The
+  staggered arrays have ``n_d + 1`` faces along ``d``.
+* Inflow mode (``axis`` given): face 0 along ``axis`` is the inlet (Dirichlet inflow),
+  face ``n_axis`` the outlet (traction free), all other domain-boundary faces are walls.
+* Periodic mode: face 0 and face ``n_d`` coincide (face ``0`` separates cell ``n_d-1``
+  from cell 0); the arrays still have ``n_d + 1`` faces with the last a copy of the first.
+
+Discretisation
+--------------
+Momentum for ``u_d`` at an unknown face: ``-(Laplacian u_d) + (p_right - p_left) = f``
+with the 7-point Laplacian. Missing neighbours:
+
+* normal direction (``e == d``): the neighbouring face is a wall face (value 0, exact
+  no-penetration), the inlet face (its Dirichlet value goes to the right-hand side), or
+  lies beyond the outlet (see below);
+* tangential direction (``e != d``): the neighbouring face is not an unknown because a
+  wall is in the way. If both cells beside that face are solid (or it lies outside the
+  domain) the wall is a plane half a cell away ("full wall"); if only one of them is
+  solid the face sits at a staircase corner ("corner"). The ghost value is
+  ``-g * u`` so the diagonal gains ``1 + g``: ``g = 1`` is the reflection (wall half a
+  cell away), ``g = 0`` puts the zero at the neighbouring face. :data:`WALL_TREATMENTS`
+  lists the (full, corner) pairs. The default ``"corner_zero"`` reflects at plane walls
+  and uses zero at corners, where the neighbouring face is itself a wall face with
+  exactly zero normal velocity; it is chosen by the study in docs/flow.md.
+
+Outlet (traction free, ``-du_n/dn + p = 0`` and ``du_t/dn = 0``): the outlet face is an
+unknown whose control volume is the half cell between the last cell centre and the
+outlet. Integrating the momentum equation over it, the boundary traction cancels and the
+row reads ``(u_out - u_in) - p_last - 1/2 (tangential Laplacian u_out) = 0`` (already
+multiplied by 1/2, which keeps the matrix symmetric). Tangential velocities in the last
+cell layer get a zero-gradient ghost beyond the outlet.
+
+The assembled system is symmetric, ``[[A, G], [G^T, 0]] [u; p] = [f; g]``, with ``A``
+block diagonal (one SPD block per velocity component), ``G`` the gradient (``-G^T`` is the
+divergence), ``g`` the divergence of the Dirichlet inflow.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import scipy.ndimage as ndi
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+#: ghost-coefficient pairs ``(full wall, corner)`` for tangential no-slip, see module doc
+WALL_TREATMENTS: dict[str, tuple[float, float]] = {
+    "reflect": (1.0, 1.0),  # wall half a cell away everywhere
+    "corner_zero": (1.0, 0.0),  # reflection at plane walls, zero at corners (default)
+    "corner_half": (1.0, 0.5),  # in between
+    "zero": (0.0, 0.0),  # zero at the neighbouring face (first order, for comparison)
+}
+
+_IDX = np.int64
+
+
+class WallSurface(Protocol):
+    """Sub-voxel wall positions (e.g. :class:`flowup.flow.subvoxel.SphereSurface`)."""
+
+    def theta(self, d: int, e: int, sign: int, gshape: tuple[int, int, int]) -> np.ndarray:
+        """Fractional wall distance from each face node of component ``d`` along
+        ``sign * e_e``, an array of shape ``gshape``."""
+        ...
+
+
+@dataclass(frozen=True)
+class MacSystem:
+    """The assembled dimensionless MAC system and the maps back to the grid.
+
+    Attributes
+    ----------
+    shape : tuple of int
+        Cell-grid shape ``(nx, ny, nz)``.
+    axis : int or None
+        Flow axis (inflow mode) or None (periodic mode).
+    active : numpy.ndarray of bool
+        Cells that carry unknowns (fluid cells connected to the outlet in inflow mode).
+    pressure_cells : numpy.ndarray of int64
+        Flat cell index of each pressure unknown (pinned cells excluded).
+    pinned_cells : numpy.ndarray of int64
+        Flat cell indices whose pressure is fixed to 0 (periodic mode, one per component).
+    face_dofs : tuple of numpy.ndarray of int64
+        For each component ``d``, the flat index into the staggered face array (shape
+        :func:`face_shape`) of each velocity unknown.
+    A : tuple of scipy.sparse.csr_matrix
+        Velocity blocks (SPD, dimensionless).
+    G : scipy.sparse.csr_matrix
+        Gradient, ``(n_u, n_p)``.
+    rhs : numpy.ndarray
+        Right-hand side ``[f; g]``.
+    dirichlet : tuple of numpy.ndarray
+        ``(faces, values)``: flat indices into the ``axis`` face array of the inlet faces
+        and their Dirichlet velocities (empty in periodic mode).
+    row_weight : tuple of numpy.ndarray
+        Control-volume weight of each velocity row (1, or 1/2 on outlet faces).
+    active_cells : numpy.ndarray of int64
+        Flat cell index of every active cell ("full" pressure numbering, pinned included).
+    face_cells : tuple of numpy.ndarray of int64
+        ``(left, right)``: for every velocity unknown (blocks concatenated) the full-numbering
+        index of the cell on its low/high side, -1 where there is none (outlet faces).
+    full_to_reduced : numpy.ndarray of int64
+        Pressure-unknown index of each full-numbering cell, -1 for pinned cells.
+    component : numpy.ndarray of int64
+        Connected-component label (0-based) of each full-numbering cell.
+    """
+
+    shape: tuple[int, int, int]
+    axis: int | None
+    active: np.ndarray
+    pressure_cells: np.ndarray
+    pinned_cells: np.ndarray
+    face_dofs: tuple[np.ndarray, np.ndarray, np.ndarray]
+    A: tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]
+    G: sp.csr_matrix
+    rhs: np.ndarray
+    dirichlet: tuple[np.ndarray, np.ndarray]
+    row_weight: tuple[np.ndarray, np.ndarray, np.ndarray]
+    active_cells: np.ndarray
+    face_cells: tuple[np.ndarray, np.ndarray]
+    full_to_reduced: np.ndarray
+    component: np.ndarray
+
+    @property
+    def n_u_blocks(self) -> tuple[int, int, int]:
+        return tuple(int(a.shape[0]) for a in self.A)  # type: ignore[return-value]
+
+    @property
+    def n_u(self) -> int:
+        return int(sum(self.n_u_blocks))
+
+    @property
+    def n_p(self) -> int:
+        return int(self.G.shape[1])
+
+    @property
+    def n(self) -> int:
+        return self.n_u + self.n_p
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """Apply the full saddle-point matrix to ``x = [u; p]``."""
+        nu = self.n_u
+        u, p = x[:nu], x[nu:]
+        out = np.empty_like(x)
+        o = 0
+        for a in self.A:
+            m = a.shape[0]
+            out[o : o + m] = a @ u[o : o + m]
+            o += m
+        out[:nu] += self.G @ p
+        out[nu:] = self.G.T @ u
+        return out
+
+    def to_csr(self) -> sp.csr_matrix:
+        """The full saddle-point matrix (for direct solves of small systems)."""
+        a = sp.block_diag(self.A, format="csr")
+        return sp.bmat([[a, self.G], [self.G.T, None]], format="csr")
+
+
+def face_shape(shape: tuple[int, int, int], d: int) -> tuple[int, int, int]:
+    """Shape of the staggered array of component ``d``: ``n_d + 1`` faces along ``d``."""
+    s = list(shape)
+    s[d] += 1
+    return tuple(s)  # type: ignore[return-value]
+
+
+def _shift(arr: np.ndarray, axis: int, s: int, fill, periodic: bool) -> np.ndarray:
+    """``out[idx] = arr[idx + s*e_axis]`` (wrapped when periodic, else ``fill`` outside)."""
+    if periodic:
+        return np.roll(arr, -s, axis=axis)
+    out = np.empty_like(arr)
+    n = arr.shape[axis]
+    src = [slice(None)] * arr.ndim
+    dst = [slice(None)] * arr.ndim
+    edge = [slice(None)] * arr.ndim
+    if s > 0:
+        src[axis], dst[axis], edge[axis] = slice(s, n), slice(0, n - s), slice(n - s, n)
+    else:
+        src[axis], dst[axis], edge[axis] = slice(0, n + s), slice(-s, n), slice(0, -s)
+    out[tuple(dst)] = arr[tuple(src)]
+    out[tuple(edge)] = fill
+    return out
+
+
+def periodic_labels(mask: np.ndarray) -> tuple[np.ndarray, int]:
+    """Face-connected components of ``mask`` on the 3-periodic grid (labels 1..n, 0 off)."""
+    lab, n = ndi.label(mask)
+    if n == 0:
+        return lab, 0
+    rows, cols = [], []
+    for d in range(3):
+        lo = np.take(lab, 0, axis=d)
+        hi = np.take(lab, -1, axis=d)
+        both = (lo > 0) & (hi > 0)
+        rows.append(lo[both])
+        cols.append(hi[both])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    g = sp.coo_matrix((np.ones(r.size), (r - 1, c - 1)), shape=(n, n))
+    m, comp = connected_components(g, directed=False)
+    relabel = np.concatenate([[0], comp + 1])
+    return relabel[lab], int(m)
+
+
+def outlet_connected(fluid: np.ndarray, axis: int) -> np.ndarray:
+    """Fluid cells face-connected to a fluid cell of the outlet layer (last along ``axis``)."""
+    lab, n = ndi.label(fluid)
+    if n == 0:
+        return np.zeros_like(fluid, dtype=bool)
+    out_labels = np.unique(np.take(lab, -1, axis=axis))
+    out_labels = out_labels[out_labels > 0]
+    keep = np.zeros(n + 1, dtype=bool)
+    keep[out_labels] = True
+    return keep[lab]
+
+
+def inflow_profile(shape: tuple[int, int, int], axis: int) -> np.ndarray:
+    """Dimensionless parabolic inflow on the inlet faces (peak 1 at the centre).
+
+    ``u_D = [4 s (1 - s)] [4 t (1 - t)]`` with ``s, t`` the face-centre coordinates across the
+    two lateral directions divided by the lateral extents (``s = (j + 1/2) / n_j``).
+    Returns an array of the lateral shape (``shape`` with ``axis`` removed).
+    """
+    lat = [d for d in range(3) if d != axis]
+    prof = []
+    for d in lat:
+        s = (np.arange(shape[d]) + 0.5) / shape[d]
+        prof.append(4.0 * s * (1.0 - s))
+    return np.multiply.outer(prof[0], prof[1])
+
+
+def spacing_ratios(voxel_size: float | tuple[float, float, float] | np.ndarray
+                   ) -> tuple[float, tuple[float, float, float]]:
+    """Reference length and per-axis ratios of a (possibly anisotropic) voxel size.
+
+    Returns ``(h0, (r_x, r_y, r_z))`` with ``h0 = (h_x h_y h_z)^(1/3)`` (the edge of the
+    cube of the same volume) and ``r_d = h_d / h0``, so ``r_x r_y r_z = 1``: in units of
+    ``h0`` every cell has volume 1 (module doc). A scalar gives ``(h, (1, 1, 1))``.
+    """
+    h = np.broadcast_to(np.asarray(voxel_size, dtype=float), (3,))
+    if not (np.all(np.isfinite(h)) and np.all(h > 0)):
+        raise ValueError(f"voxel_size must be positive and finite, got {voxel_size!r}")
+    if h[0] == h[1] == h[2]:
+        return float(h[0]), (1.0, 1.0, 1.0)
+    h0 = float(np.prod(h) ** (1.0 / 3.0))
+    return h0, tuple(float(x / h0) for x in h)  # type: ignore[return-value]
+
+
+def assemble(
+    fluid: np.ndarray,
+    axis: int | None,
+    wall_treatment: str = "corner_zero",
+    surface: WallSurface | None = None,
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> MacSystem:
+    """Assemble the dimensionless MAC Stokes system.
+
+    Parameters
+    ----------
+    fluid : numpy.ndarray of bool, shape (nx, ny, nz)
+        Fluid cells.
+    axis : int or None
+        Flow axis with inflow at index 0 and outflow at the last index, or None for the
+        3-periodic cell (unit body force along no axis yet: the right-hand side is zero and
+        :func:`periodic_rhs` supplies it).
+    wall_treatment : str
+        Key of :data:`WALL_TREATMENTS`.
+    surface : WallSurface, optional
+        Sub-voxel no-slip (:class:`flowup.flow.subvoxel.SphereSurface`): for a velocity
+        unknown whose stencil neighbour along ``sign * e_e`` is a wall, solid or corner
+        face, the wall sits at ``theta`` cells and the diagonal gains ``1/theta``
+        (Gibou et al. 2002) instead of the staircase coefficient. ``theta(d, e, sign,
+        gshape)`` returns an array of the face-node shape ``gshape``. Domain-boundary
+        walls, the inlet and the outlet keep their treatment.
+    spacing : tuple of 3 float
+        Cell edges ``(r_x, r_y, r_z)`` in units of the reference length (anisotropic
+        cells; :func:`spacing_ratios`), with ``r_x r_y r_z = 1`` so that every cell has
+        volume 1. Every coupling along ``e`` is scaled by ``1 / r_e^2`` and the gradient
+        of component ``d`` by the face area ``1 / r_d`` (module doc). Default: cubes.
+
+    Returns
+    -------
+    MacSystem
+    """
+    fluid = np.asarray(fluid, dtype=bool)
+    if fluid.ndim != 3:
+        raise ValueError(f"fluid must be a 3-D array, got shape {fluid.shape}")
+    if wall_treatment not in WALL_TREATMENTS:
+        raise ValueError(
+            f"unknown wall_treatment {wall_treatment!r}; choose from {sorted(WALL_TREATMENTS)}"
+        )
+    g_full, g_corner = WALL_TREATMENTS[wall_treatment]
+    rs = tuple(float(r) for r in spacing)
+    if len(rs) != 3 or not all(np.isfinite(r) and r > 0 for r in rs):
+        raise ValueError(f"spacing must be 3 positive numbers, got {spacing!r}")
+    if abs(rs[0] * rs[1] * rs[2] - 1.0) > 1e-9:
+        raise ValueError(f"spacing ratios must have product 1 (cell volume 1), got {rs}")
+    # coupling coefficient along e (1/r_e^2, cell volume 1) and face area normal to d
+    coup = tuple(1.0 / (r * r) for r in rs)
+    area = tuple(1.0 / r for r in rs)
+    shape = tuple(int(s) for s in fluid.shape)
+    # 32-bit indices whenever they fit: half the memory traffic of the index arithmetic
+    ix = np.int32 if (shape[0] + 1) * (shape[1] + 1) * (shape[2] + 1) < 2**31 - 1 else _IDX
+    periodic = axis is None
+    ncell = fluid.size
+
+    if periodic:
+        active = fluid.copy()
+    else:
+        if axis not in (0, 1, 2):
+            raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
+        active = outlet_connected(fluid, axis)
+        if not np.take(active, 0, axis=axis).any():
+            raise ValueError(
+                f"no fluid path from the inlet to the outlet along axis {axis} "
+                f"(fluid cells: {int(fluid.sum())} of {ncell})"
+            )
+
+    # pressure numbering (pinned cells removed in periodic mode)
+    pinned = np.zeros(0, dtype=ix)
+    active_cells = np.flatnonzero(active.ravel()).astype(ix)
+    aidx = np.full(ncell, -1, dtype=ix)
+    aidx[active_cells] = np.arange(active_cells.size, dtype=ix)
+    component = np.zeros(active_cells.size, dtype=ix)
+    if periodic:
+        if active.all():
+            raise ValueError("periodic cell has no solid: the permeability is unbounded")
+        lab, ncomp = periodic_labels(active)
+        if ncomp == 0:
+            raise ValueError("periodic cell has no fluid")
+        flat_lab = lab.ravel()
+        order = np.flatnonzero(flat_lab)
+        _, first = np.unique(flat_lab[order], return_index=True)
+        pinned = order[first].astype(ix)
+        component = (flat_lab[active_cells] - 1).astype(ix)
+    pmask = active.ravel().copy()
+    pmask[pinned] = False
+    pidx = np.full(ncell, -1, dtype=ix)
+    pressure_cells = np.flatnonzero(pmask).astype(ix)
+    pidx[pressure_cells] = np.arange(pressure_cells.size, dtype=ix)
+    full_to_reduced = pidx[active_cells]
+    fc_left, fc_right = [], []
+    act = active
+
+    a_blocks = []
+    g_rows, g_cols, g_vals = [], [], []
+    rhs_u = []
+    face_dofs = []
+    weights = []
+    dirichlet = (np.zeros(0, dtype=ix), np.zeros(0))
+    u_offset = 0
+    cont_rhs = np.zeros(pressure_cells.size)
+    cstride = np.array([shape[1] * shape[2], shape[2], 1], dtype=ix)
+
+    for d in range(3):
+        fshape = face_shape(shape, d)
+        nd = shape[d]
+        # distinct faces: periodic mode drops face n_d (a copy of face 0)
+        gshape = list(fshape)
+        if periodic:
+            gshape[d] = nd
+        gshape = tuple(gshape)
+        gstride = np.array([gshape[1] * gshape[2], gshape[2], 1], dtype=ix)
+        # activity of the cells on the low ("left") and high ("right") side of each face
+        if periodic:
+            right = act
+            left = np.roll(act, 1, axis=d)
+        else:
+            pad_lo = np.zeros_like(act[_sl(d, 0, 1)])
+            if d == axis:
+                # beyond the outlet: a copy of the last layer, so that outlet faces see only
+                # the cells beside their own half control volume
+                ext = np.concatenate([pad_lo, act, act[_sl(d, nd - 1, nd)]], axis=d)
+            else:
+                ext = np.concatenate([pad_lo, act, pad_lo], axis=d)
+            left = ext[_sl(d, 0, nd + 1)]
+            right = ext[_sl(d, 1, nd + 2)]
+        dof = left & right
+        if not periodic:
+            dof[_sl(d, 0, 1)] = False  # inlet (Dirichlet) or lateral wall
+            if d != axis:
+                dof[_sl(d, nd, nd + 1)] = False  # lateral wall; for d == axis: outlet
+        dofs_g = np.flatnonzero(dof).astype(ix)
+        nu = dofs_g.size
+        g12 = ix(gshape[1] * gshape[2])
+        coords = (dofs_g // g12, (dofs_g // ix(gshape[2])) % ix(gshape[1]),
+                  dofs_g % ix(gshape[2]))
+        fid = np.full(gshape, -1, dtype=ix)
+        fid.reshape(-1)[dofs_g] = np.arange(nu, dtype=ix)
+        fid_flat = fid.reshape(-1)
+        fstride = np.array([fshape[1] * fshape[2], fshape[2], 1], dtype=ix)
+        face_dofs.append(coords[0] * fstride[0] + coords[1] * fstride[1] + coords[2])
+        is_outlet = (coords[d] == nd) if (not periodic and d == axis) else np.zeros(nu, bool)
+        w = np.where(is_outlet, 0.5, 1.0)
+        weights.append(w)
+        ud_flat = None
+        if not periodic and d == axis:
+            ud = np.zeros(fshape)
+            ud[_sl(d, 0, 1)] = np.expand_dims(inflow_profile(shape, axis), axis) * act[
+                _sl(d, 0, 1)
+            ]
+            ud_flat = ud.reshape(-1)
+            nzf = np.flatnonzero(ud_flat)
+            dirichlet = (nzf, ud_flat[nzf])
+
+        diag = np.zeros(nu)
+        rhs = np.zeros(nu)
+        slots_c, slots_v = {}, {}
+        for e in range(3):
+            ce = coup[e]
+            diag_out = diag
+            for s_ in (-1, 1):
+                diag = np.zeros(nu)  # this neighbour's diagonal part, scaled by ce below
+                theta = None if surface is None else surface.theta(d, e, s_, gshape)
+                c = coords[e] + s_
+                if periodic:
+                    cw = np.mod(c, gshape[e])
+                    nbflat = dofs_g + (cw - coords[e]) * gstride[e]
+                    inside = np.ones(nu, dtype=bool)
+                else:
+                    inside = (c >= 0) & (c < gshape[e])
+                    nbflat = np.where(inside, dofs_g + s_ * gstride[e], 0)
+                nb = np.where(inside, fid_flat[nbflat], -2)
+                has = nb >= 0
+                cut = None
+                if theta is not None:
+                    # a surface between two unknowns: the coupling becomes a wall
+                    th = theta.reshape(-1)[dofs_g]
+                    cut = has & (th < 1.0)
+                    has &= ~cut
+                col = np.where(has, nb, -1)
+                if e == d:
+                    # normal neighbour: unknown, wall face (0), inlet (Dirichlet value) or
+                    # beyond the outlet (zero-gradient ghost: no term)
+                    val = -1.0
+                    diag += has
+                    wall = nb == -1
+                    if theta is None:
+                        diag += wall
+                    else:
+                        # walls on the domain boundary (and the inlet) stay at the face
+                        ins = wall & inside
+                        if ud_flat is not None and s_ == -1:
+                            ins &= coords[d] > 1
+                        tw = th[ins]
+                        if not periodic:
+                            # a domain-boundary wall face is itself the wall: theta <= 1
+                            edge = (c[ins] == 0) | (c[ins] == gshape[e] - 1)
+                            tw = np.where(edge, np.minimum(tw, 1.0), tw)
+                        diag += wall & ~ins
+                        diag[ins] += 1.0 / tw
+                        diag[cut] += 1.0 / th[cut]
+                    if ud_flat is not None and s_ == -1:
+                        hit = np.flatnonzero(wall)
+                        rhs[hit] += ce * ud_flat[nbflat[hit]]
+                else:
+                    val = -w
+                    diag += np.where(has, w, 0.0)
+                    outside = nb == -2
+                    if not periodic and e == axis and s_ == 1:
+                        coef_out = 0.0  # tangential velocity beyond the outlet: d/dn = 0
+                    else:
+                        coef_out = 1.0 + g_full  # lateral boundary / inlet plane: full wall
+                    miss = np.flatnonzero(nb == -1)
+                    la = left.reshape(-1)[nbflat[miss]]
+                    ra = right.reshape(-1)[nbflat[miss]]
+                    n_solid = (~la).astype(np.int8) + (~ra).astype(np.int8)
+                    coef = np.where(n_solid >= 2, 1.0 + g_full, 1.0 + g_corner)
+                    if theta is not None:
+                        coef = 1.0 / th[miss]
+                        diag[cut] += w[cut] / th[cut]
+                    diag[miss] += w[miss] * coef
+                    if coef_out:
+                        diag += np.where(outside, w * coef_out, 0.0)
+                slots_c[(e, s_)] = col
+                slots_v[(e, s_)] = np.where(has, ce * val, 0.0)
+                diag_out += ce * diag
+            diag = diag_out
+        # CSR rows straight from the 7 stencil slots (columns ascending in inflow mode)
+        order = [(0, -1), (1, -1), (2, -1), None, (2, 1), (1, 1), (0, 1)]
+        slots_c[None] = np.arange(nu, dtype=ix)
+        slots_v[None] = diag
+        indptr = np.zeros(nu + 1, dtype=ix)
+        counts = np.zeros(nu, dtype=ix)
+        for k in order:
+            counts += slots_c[k] >= 0
+        np.cumsum(counts, out=indptr[1:])
+        indices = np.empty(int(indptr[-1]), dtype=ix)
+        data = np.empty(int(indptr[-1]))
+        pos = indptr[:-1].copy()
+        for k in order:
+            m = slots_c[k] >= 0
+            at = pos[m]
+            indices[at] = slots_c[k][m]
+            data[at] = slots_v[k][m]
+            pos += m
+        del slots_c, slots_v, pos, counts
+        a = sp.csr_matrix((data, indices, indptr), shape=(nu, nu))
+        if periodic:
+            a.sum_duplicates()  # wrapped neighbours: unsorted, duplicates when n_e <= 2
+        else:
+            a.has_sorted_indices = True
+        a_blocks.append(a)
+
+        # cells beside each unknown face (flat cell index; -1 beyond the outlet)
+        lc = list(coords)
+        lc[d] = np.mod(coords[d] - 1, nd) if periodic else coords[d] - 1
+        lcell = sum(lc[j] * cstride[j] for j in range(3))
+        rvalid = coords[d] < nd
+        rc = list(coords)
+        rc[d] = np.minimum(coords[d], nd - 1)
+        rcell = sum(rc[j] * cstride[j] for j in range(3))
+        fc_left.append(aidx[lcell])
+        fc_right.append(np.where(rvalid, aidx[rcell], -1))
+        lp = pidx[lcell]
+        rp = np.where(rvalid, pidx[rcell], -1)
+        rows_l = np.flatnonzero(lp >= 0)
+        rows_r = np.flatnonzero(rp >= 0)
+        g_rows += [rows_l + u_offset, rows_r + u_offset]
+        g_cols += [lp[rows_l], rp[rows_r]]
+        g_vals += [np.full(rows_l.size, -area[d]), np.full(rows_r.size, area[d])]
+
+        # continuity rhs: inlet faces are the low faces of the first cell layer;
+        # G^T u = -div(u_dofs) = div(u_dirichlet) = -u_D there
+        if ud_flat is not None:
+            first = np.zeros(shape, dtype=bool)
+            first[_sl(d, 0, 1)] = True
+            cells0 = np.flatnonzero(first & act)
+            face0 = np.ravel_multi_index(np.unravel_index(cells0, shape), fshape)
+            p0 = pidx[cells0]
+            okp = p0 >= 0
+            cont_rhs[p0[okp]] -= area[d] * ud_flat[face0[okp]]
+
+        rhs_u.append(rhs)
+        u_offset += nu
+        del fid, left, right, dof, coords
+
+    G = sp.csr_matrix(
+        (np.concatenate(g_vals), (np.concatenate(g_rows), np.concatenate(g_cols))),
+        shape=(u_offset, pressure_cells.size),
+    )
+    rhs = np.concatenate(rhs_u + [cont_rhs])
+    def compact(a: np.ndarray) -> np.ndarray:
+        return a.astype(ix, copy=False)
+
+    face_dofs = [compact(f) for f in face_dofs]
+    fc = (compact(np.concatenate(fc_left)), compact(np.concatenate(fc_right)))
+    del fc_left, fc_right
+    weights = [w.astype(np.float32) for w in weights]
+    return MacSystem(
+        shape=shape,  # type: ignore[arg-type]
+        axis=axis,
+        active=active,
+        pressure_cells=pressure_cells,
+        pinned_cells=pinned,
+        face_dofs=tuple(face_dofs),  # type: ignore[arg-type]
+        A=tuple(a_blocks),  # type: ignore[arg-type]
+        G=G,
+        rhs=rhs,
+        dirichlet=dirichlet,
+        row_weight=tuple(weights),  # type: ignore[arg-type]
+        active_cells=active_cells,
+        face_cells=fc,
+        full_to_reduced=full_to_reduced,
+        component=component,
+    )
+
+
+def periodic_rhs(system: MacSystem, direction: int) -> np.ndarray:
+    """Right-hand side for a unit body force along ``direction`` (periodic mode)."""
+    rhs = np.zeros(system.n)
+    off = int(sum(system.n_u_blocks[:direction]))
+    rhs[off : off + system.n_u_blocks[direction]] = system.row_weight[direction]
+    return rhs
+
+
+def unpack(system: MacSystem, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+    """Grid arrays from a solution vector: pressure (NaN off the active cells) and the
+    three staggered velocity arrays (Dirichlet inflow included, zero on wall faces)."""
+    shape = system.shape
+    p = np.full(int(np.prod(shape)), np.nan)
+    p[system.pressure_cells] = x[system.n_u :]
+    p[system.pinned_cells] = 0.0
+    vel = []
+    o = 0
+    for d in range(3):
+        fs = face_shape(shape, d)
+        u = np.zeros(int(np.prod(fs)))
+        if d == system.axis:
+            u[system.dirichlet[0]] = system.dirichlet[1]
+        m = system.face_dofs[d].size
+        u[system.face_dofs[d]] = x[o : o + m]
+        o += m
+        u = u.reshape(fs)
+        if system.axis is None:
+            u[_sl(d, shape[d], shape[d] + 1)] = u[_sl(d, 0, 1)]
+        vel.append(u)
+    return p.reshape(shape), tuple(vel)
+
+
+def _sl(d: int, a: int, b: int) -> tuple[slice, ...]:
+    s = [slice(None)] * 3
+    s[d] = slice(a, b)
+    return tuple(s)
