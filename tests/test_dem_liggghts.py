@@ -72,6 +72,10 @@ def test_chain_meets_stress_targets_with_fixed_lateral_walls(chain):
         assert abs(s.wall_stress[5] / s.target_stress - 1) <= 0.005
         np.testing.assert_array_equal(s.wall_positions[:4], snaps[1].wall_positions[:4])
         assert s.attrs["liggghts_version"].startswith("LIGGGHTS")
+    # the count of spheres the walls lost is recorded and agrees with the positions
+    for s in snaps:
+        lost = ((s.positions < s.box_lo) | (s.positions > s.box_hi)).any(axis=1).sum()
+        assert int(s.attrs["spheres_outside_walls"]) == lost
     eta = [float(stage.read_artifact(chain / f"snap_{k:02d}.h5")["porosity"]) for k in range(4)]
     assert eta[2] < eta[1]  # compaction on loading
     assert eta[3] < eta[1]  # unloading branch below loading

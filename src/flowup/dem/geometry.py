@@ -157,6 +157,17 @@ def solid_volume(positions: np.ndarray, radii: np.ndarray, box_lo: np.ndarray,
     return SolidVolume(v_box, v_sph, v_lens, out, v_sph - v_lens - out)
 
 
+def spheres_outside(positions: np.ndarray, box_lo: np.ndarray, box_hi: np.ndarray) -> int:
+    """Spheres whose centre lies outside the box between the walls: spheres a wall has
+    lost (LIGGGHTS pushes a sphere through a mesh wall once its centre crosses it).
+
+    >>> spheres_outside(np.array([[0.5, 0.5, 0.5], [-0.1, 0.5, 0.5]]), np.zeros(3), np.ones(3))
+    1
+    """
+    p = np.asarray(positions, dtype=float)
+    return int(np.count_nonzero(((p < box_lo) | (p > box_hi)).any(axis=1)))
+
+
 def porosity(positions: np.ndarray, radii: np.ndarray, box_lo: np.ndarray,
              box_hi: np.ndarray) -> float:
     """Overlap-corrected porosity ``1 - V_union / V_box`` (see :func:`solid_volume`)."""

@@ -249,7 +249,8 @@ def prepare(data_path: str | os.PathLike, dem: Mapping[str, Any], restart_out: s
         target_stress=sigma, load_kpa=float(dem["sigma0_kpa"]),
         kinetic_energy=state.kinetic_energy, unbalanced_force_ratio=state.ufr,
         steps=state.step, step=state.step, level=0,
-        attrs=_attrs(text, "00", 0, "L", "hydrostatic", dem),
+        attrs=_attrs(text, "00", 0, "L", "hydrostatic", dem,
+                     _outside(dump.positions, state.wall_position, case, 0)),
     )
     write_snapshot(snapshot_out, snap, provenance(case, wildcards, dem))
     _commit(wd, restart_out, liggghts_log, deck_out)
@@ -257,9 +258,10 @@ def prepare(data_path: str | os.PathLike, dem: Mapping[str, Any], restart_out: s
 
 
 def _attrs(text: str, snap: str, level: int, branch: str, stage: str,
-           dem: Mapping[str, Any]) -> dict[str, Any]:
+           dem: Mapping[str, Any], outside: int) -> dict[str, Any]:
     dt, t_r = dk.timestep_of(dem)
     return {
+        "spheres_outside_walls": outside,
         "snap": snap, "level": level, "branch": branch, "stage": stage, "removal_set": 0,
         "liggghts_version": lg.liggghts_version(text),
         "equilibrium_criterion": EQUILIBRIUM_CRITERION,
@@ -267,6 +269,19 @@ def _attrs(text: str, snap: str, level: int, branch: str, stage: str,
         "reservo_count": lg.count_markers(text, "FLOWUP_RESERVO"),
         "timestep_warnings": sum(1 for ln in text.splitlines() if "rayleigh time" in ln),
     }
+
+
+def _outside(positions: np.ndarray, wall_position: np.ndarray, case: str, level: int) -> int:
+    """Count (and log) the spheres the walls have lost; they stay in the snapshot (ids are
+    kept), and the pore stage's box excludes them."""
+    from flowup.dem.geometry import spheres_outside
+
+    wall_position = np.asarray(wall_position)
+    n = spheres_outside(positions, wall_position[0::2], wall_position[1::2])
+    if n:
+        log.warning("%s level %02d: %d sphere(s) outside the walls (lost through a wall; "
+                    "docs/dem.md, 'Spheres outside the walls')", case, level, n)
+    return n
 
 
 def run_level(prev_restart: str | os.PathLike, prev_snapshot: str | os.PathLike,
@@ -320,7 +335,8 @@ def run_level(prev_restart: str | os.PathLike, prev_snapshot: str | os.PathLike,
         target_stress=sigma, load_kpa=float(info["load_kpa"]),
         kinetic_energy=state.kinetic_energy, unbalanced_force_ratio=state.ufr,
         steps=state.step - prev.step, step=state.step, level=level,
-        attrs=_attrs(text, str(info["snap"]), level, str(info["branch"]), "oedometric", dem),
+        attrs=_attrs(text, str(info["snap"]), level, str(info["branch"]), "oedometric", dem,
+                     _outside(dump.positions, state.wall_position, case, level)),
     )
     write_snapshot(snapshot_out, snap, provenance(case, wildcards, dem))
     _commit(wd, restart_out, liggghts_log, deck_out)
