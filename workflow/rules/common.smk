@@ -20,6 +20,12 @@ VERSION = flowup.__version__
 # MB measured) plus, on a cluster, Snakemake inside the job (~190 MB); SLURM's --mem counts
 # both (docs/cluster.md, "Measured run"). Each rule adds its arrays on top.
 PYTHON_JOB_MB = 600
+# Scheduling: the DEM chains first (each level waits for the one before, so a case's chain
+# is the critical path of its solves; left behind ready solves, the last chain of the paper
+# run would start its solves late), then the geometries each snapshot unlocks; the solves
+# and the upscaling take their order from flow.smk.
+DEM_PRIORITY = 1_000_000
+PORE_PRIORITY = DEM_PRIORITY - 1
 RESULTS = "results"
 LOGS = "logs"
 AXES = ("x", "y", "z")

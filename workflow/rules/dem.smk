@@ -36,6 +36,7 @@ rule dem_packing:
         dem=lambda w: {k: case_cfg(w.case, "dem")[k] for k in PACKING_KEYS},
         version=VERSION,
         stage="dem",
+    priority: DEM_PRIORITY
     log:
         f"{LOGS}/dem/{{case}}/packing.log",
     script:
@@ -57,6 +58,7 @@ rule dem_prepare:
     threads: lambda w: case_cfg(w.case, "dem")["ranks"]
     resources:
         mem_mb=lambda w, threads: dem_mem_mb(w.case, threads),
+    priority: DEM_PRIORITY
     log:
         f"{LOGS}/dem/{{case}}/level_00.log",
     script:
@@ -92,6 +94,7 @@ rule dem_level:
     threads: lambda w: case_cfg(w.case, "dem")["ranks"]
     resources:
         mem_mb=lambda w, threads: dem_mem_mb(w.case, threads),
+    priority: DEM_PRIORITY
     log:
         f"{LOGS}/dem/{{case}}/level_{{level}}.log",
     script:
@@ -114,6 +117,7 @@ rule dem_removal_sets:
         removal=lambda w: case_cfg(w.case)["removal"],
         version=VERSION,
         stage="dem",
+    priority: DEM_PRIORITY
     log:
         f"{LOGS}/dem/{{case}}/removal_sets.log",
     script:
@@ -129,6 +133,7 @@ rule dem_remove:
     params:
         version=VERSION,
         stage="dem",
+    priority: DEM_PRIORITY
     log:
         f"{LOGS}/dem/{{case}}/snap_{{level}}r{{removal_set}}.log",
     script:

@@ -32,6 +32,7 @@ rule pore_voxelize:
         stage="pore",
     resources:
         mem_mb=voxelize_mem_mb,
+    priority: PORE_PRIORITY
     log:
         f"{LOGS}/pore/{{case}}/{{chain}}solid_{{snap}}.log",
     script:
@@ -54,6 +55,7 @@ rule pore_geometry:
         stage="pore",
     resources:
         mem_mb=geometry_mem_mb,
+    priority: PORE_PRIORITY
     log:
         f"{LOGS}/pore/{{case}}/{{chain}}fluid_{{snap}}.log",
     script:
