@@ -1,11 +1,12 @@
-"""Staircase vs subvoxel no-slip on a DEM packing: K convergence and cost side by side.
+"""Staircase vs subvoxel vs cutcell no-slip on a DEM packing: K convergence and cost.
 
 The snapshot is voxelized at each N (rule I, the workflow's trim / pad / connectivity)
-and solved along one axis with both ``flow.boundary`` settings on the same domain, then
-upscaled as the workflow does. Printed per N and boundary: K_ii, its change against the
-previous N, iterations, wall and CPU time, peak RSS; then the observed order of the three
-finest grids and the subvoxel/staircase time and memory ratios (same process, same
-domain; under load the absolute times are upper bounds, the ratios are the figures).
+and solved along one axis with each ``flow.boundary`` setting on the same domain box,
+then upscaled as the workflow does (``cutcell``: its own pressure mask, the cells with
+fluid fraction >= phi_min). Printed per N and boundary: K_ii, its change against the
+previous N, iterations, wall and CPU time, peak RSS; then the observed order of
+consecutive grid triples and the time and memory ratios against staircase (same process,
+same domain; under load the absolute times are upper bounds, the ratios are the figures).
 Run by hand inside the heavy-job lock, e.g.::
 
     OMP_NUM_THREADS=1 flock /tmp/flowup-heavy.lock .venv/bin/python \\
@@ -25,6 +26,7 @@ import numpy as np  # noqa: E402
 
 from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import solve_stokes  # noqa: E402
+from flowup.flow.cutcell import APERTURE_MIN, PHI_MIN, SAMPLES, cut_cells  # noqa: E402
 from flowup.flow.memory import PeakRSS  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
@@ -32,6 +34,7 @@ from flowup.upscale import SolveFields, upscale  # noqa: E402
 from flowup.upscale.richardson import observed_order  # noqa: E402
 
 AXES = {"x": 0, "y": 1, "z": 2}
+BOUNDARIES = ("staircase", "subvoxel", "cutcell")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,9 +42,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("snapshot")
     ap.add_argument("--sizes", type=int, nargs="+", default=[100, 125, 150])
     ap.add_argument("--axis", choices=list(AXES), default="x")
-    ap.add_argument("--boundaries", nargs="+", choices=("staircase", "subvoxel"),
-                    default=["staircase", "subvoxel"],
-                    help="boundaries to solve (default both; the ratios need both)")
+    ap.add_argument("--boundaries", nargs="+", choices=BOUNDARIES, default=list(BOUNDARIES),
+                    help="boundaries to solve (default all; the ratios need staircase)")
+    ap.add_argument("--sub-box", type=float, default=1.0, metavar="F",
+                    help="solve the central sub-box of F times the snapshot box per edge "
+                    "(finer resolutions of the same spheres at a smaller cost)")
+    ap.add_argument("--samples", type=int, default=SAMPLES, help="cutcell sub-samples")
+    ap.add_argument("--phi-min", type=float, default=PHI_MIN, help="cutcell phi_min")
+    ap.add_argument("--aperture-min", type=float, default=APERTURE_MIN,
+                    help="cutcell aperture_min")
     args = ap.parse_args(argv)
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]
@@ -50,43 +59,53 @@ def main(argv: list[str] | None = None) -> int:
           f"axis {args.axis}", flush=True)
     print(f"{'N':>4} {'vox/d':>6} {'boundary':>9} {'K_ii [m^2/(Pa s)]':>18} {'dK':>8} "
           f"{'it':>4} {'wall s':>7} {'CPU s':>7} {'peak MB':>8} {'+MB':>7}", flush=True)
-    ks: dict[str, list[tuple[float, float]]] = {"staircase": [], "subvoxel": []}
+    ks: dict[str, list[tuple[float, float]]] = {b: [] for b in args.boundaries}
     ratios = []
     for n in sorted(args.sizes):
-        grid = voxel_grid(snap.box_lo, snap.box_hi, n)
+        lo, hi = np.asarray(snap.box_lo, float), np.asarray(snap.box_hi, float)
+        mid, half = (lo + hi) / 2, (hi - lo) / 2 * args.sub_box
+        grid = voxel_grid(mid - half, mid + half, n)
         solid = voxelize(snap.positions, snap.radii, grid)
         dom = pore_geometry(solid, axis, trim_fraction=0.02, pad_fraction=0.05,
                             dead_ends="keep", grid_n=n)
         del solid
         h = grid.voxel_size
+        h0 = float(np.prod(h)) ** (1 / 3)  # the edge (cubic cells by default)
         corner = np.asarray(grid.origin) + dom.trim_cells * np.asarray(h)
         corner[axis] -= dom.pad_cells * h[axis]
         cost = {}
         for boundary in args.boundaries:
-            surface = None
+            surface = cut = None
+            fluid = dom.fluid
             base = PeakRSS()._rss() / 2**20
             t0, c0 = time.perf_counter(), time.process_time()
-            if boundary == "subvoxel":
+            if boundary != "staircase":
                 surface = domain_surface(snap.positions, snap.radii, corner, h,
                                          dom.fluid.shape, axis=axis,
                                          pad_cells=dom.pad_cells)
-            res = solve_stokes(dom.fluid, axis, voxel_size=h, surface=surface)
+            if boundary == "cutcell":
+                cut = cut_cells(surface, samples=args.samples, phi_min=args.phi_min,
+                                aperture_min=args.aperture_min)
+                fluid = cut.fluid
+            res = solve_stokes(fluid, axis, voxel_size=h, surface=surface, cut=cut)
             secs, cpu = time.perf_counter() - t0, time.process_time() - c0
             if not res.converged:
                 raise RuntimeError(f"N = {n} {boundary}: not converged ({res.residual:.2e})")
-            up = upscale([SolveFields(res.pressure, tuple(res.velocity), dom.fluid, axis,
+            up = upscale([SolveFields(res.pressure, tuple(res.velocity), fluid, axis,
                                       h, dom.pad_cells)])
             k = float(up.K_diag[axis])
             prev = ks[boundary][-1][1] if ks[boundary] else float("nan")
-            ks[boundary].append((h, k))
+            ks[boundary].append((h0, k))
             cost[boundary] = (cpu, res.peak_memory_mb, res.peak_memory_mb - base)
-            print(f"{n:4d} {d_mean / h:6.2f} {boundary:>9} {k:18.6e} {k / prev - 1:+8.4f} "
+            print(f"{n:4d} {d_mean / h0:6.2f} {boundary:>9} {k:18.6e} {k / prev - 1:+8.4f} "
                   f"{res.iterations:4d} {secs:7.1f} {cpu:7.1f} {res.peak_memory_mb:8.0f} "
                   f"{res.peak_memory_mb - base:7.0f}", flush=True)
-            del res, up, surface
-        if len(cost) == 2:
-            ratios.append((n, cost["subvoxel"][0] / cost["staircase"][0],
-                           cost["subvoxel"][1] / cost["staircase"][1]))
+            del res, up, surface, cut
+        if "staircase" in cost:
+            for b in cost:
+                if b != "staircase":
+                    ratios.append((n, b, cost[b][0] / cost["staircase"][0],
+                                   cost[b][1] / cost["staircase"][1]))
     sizes = sorted(args.sizes)
     if len(sizes) >= 3:
         print("\nobserved order of consecutive triples (NaN: oscillating or flat):")
@@ -97,14 +116,18 @@ def main(argv: list[str] | None = None) -> int:
                     continue
                 (hc, kc), (hm, km), (hf, kf) = rows[i : i + 3]
                 p = observed_order(kc, km, kf, hc / hm, hm / hf)
-                parts.append(f"{b} p = {p:.3f} (K change {sizes[i]} -> {sizes[i + 2]}: "
-                             f"{kf / kc - 1:+.4f})")
+                # Celik's p is only an order for monotone, shrinking differences
+                e1, e2 = km - kc, kf - km
+                kind = ("oscillating" if e1 * e2 < 0 else
+                        "differences grow" if abs(e2) > abs(e1) else "monotone")
+                parts.append(f"{b} p = {p:.3f} [{kind}] (K change {sizes[i]} -> "
+                             f"{sizes[i + 2]}: {kf / kc - 1:+.4f})")
             print(" ".join(parts))
     if ratios:
-        print("\nsubvoxel / staircase (same process, same domain):")
-    for n, tr, mr in ratios:
-        print(f"  N = {n}: CPU time x{tr:.3f}, process peak RSS x{mr:.3f} (subvoxel runs "
-              "second: its peak bounds the memory it needs)")
+        print("\nagainst staircase (same process, same domain; later boundaries run "
+              "later, so their process peak bounds the memory they need):")
+    for n, b, tr, mr in ratios:
+        print(f"  N = {n}: {b} / staircase: CPU time x{tr:.3f}, process peak RSS x{mr:.3f}")
     return 0
 
 

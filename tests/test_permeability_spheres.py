@@ -32,13 +32,14 @@ def _csv(path, rows):
 
 def test_csv_simple_cubic_periodic_matches_zick_homsy(tmp_path, capsys):
     """Unit cell 2e-3 (any length unit): K in unit^2 per viscosity; subvoxel within
-    1.5 % of Zick & Homsy at 16 cells per period (measured +0.9 %), staircase -3.2 %."""
+    1.5 % of Zick & Homsy at 16 cells per period (measured +0.9 %), staircase -3.2 %,
+    cutcell +1.4 % (docs/flow.md)."""
     L = 2e-3
     a = (3 * 0.216 / (4 * np.pi)) ** (1 / 3) * L
     f = _csv(tmp_path / "sc.csv", [(L / 2, L / 2, L / 2, a)])
     exact = L**3 / (6 * np.pi * a * ZH_SC_0216)
     ks = {}
-    for b in ("staircase", "subvoxel"):
+    for b in ("staircase", "subvoxel", "cutcell"):
         out = _json(capsys, f, "--grid", 16, "--box", f"0,0,0,{L},{L},{L}", "--mode",
                     "periodic", "--axis", "x", "--boundary", b)
         assert out["boundary"] == b and out["n_spheres"] == 1 and out["shape"] == [16] * 3
@@ -46,6 +47,7 @@ def test_csv_simple_cubic_periodic_matches_zick_homsy(tmp_path, capsys):
         ks[b] = out["K"][0][0]
     assert ks["subvoxel"] / exact - 1 == pytest.approx(0.009, abs=0.005)
     assert abs(ks["subvoxel"] / exact - 1) < abs(ks["staircase"] / exact - 1)
+    assert ks["cutcell"] / exact - 1 == pytest.approx(0.014, abs=0.005)
 
 
 def test_periodic_spheres_wrap_around_the_faces(tmp_path, capsys):
@@ -77,6 +79,10 @@ def test_snapshot_gives_the_box_and_matches_csv(tmp_path, capsys):
     assert a["box"] == [[0, 0, 0], [1e-3, 1e-3, 1e-3]]
     assert a["K"][2][2] == pytest.approx(b["K"][2][2], rel=1e-9)
     assert a["K"][2][2] > 0 and a["input"] == "spheres"
+    # cutcell: its own pressure mask in the solve and in the upscaling
+    c = _json(capsys, h5, "--grid", 16, "--axis", "z", "--boundary", "cutcell")
+    assert c["boundary"] == "cutcell"
+    assert c["K"][2][2] / a["K"][2][2] == pytest.approx(1.02, abs=0.03)  # measured 1.020
 
 
 @pytest.mark.parametrize("rows,extra,message", [

@@ -254,6 +254,7 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
     # *unset* key does not reach its children as if it had been given
     out = {n: apply_conventions(resolved[n]) for n in cases}
     for case in out.values():
+        check_boundary(case)
         check_richardson(case, out)
         check_comparison(case, out)
         check_keep_fields(case, out)
@@ -312,6 +313,22 @@ def check_comparison(case: dict[str, Any], cases: dict[str, dict]) -> None:
                 f"case {case['name']!r}, key 'comparison.snapshots': {snap!r} is not a "
                 f"snapshot of this case; it has {known}"
             )
+
+
+def check_boundary(case: dict[str, Any]) -> None:
+    """``flow.boundary: cutcell`` returns superficial face velocities on its own pressure
+    mask, which only the eq19 upscaling (volume means) reads consistently."""
+    if case["flow"]["boundary"] != "cutcell":
+        return
+    where = f"case {case['name']!r}, key "
+    if case["upscale"]["formula"] != "eq19":
+        raise ConfigError(where + "'flow.boundary': cutcell needs upscale.formula eq19 "
+                          f"(got {case['upscale']['formula']!r}): the hybge-flow3d formula "
+                          "averages interstitial face velocities over the rule-I mask")
+    if case["comparison"]["snapshots"]:
+        raise ConfigError(where + "'comparison.snapshots': the conventions comparison "
+                          "includes the hybge-flow3d formula, which flow.boundary: cutcell "
+                          "does not support")
 
 
 def richardson_grid_n(case: dict[str, Any]) -> int:

@@ -17,9 +17,10 @@ def stokes_mem_mb(w):
 
 
 def stokes_inputs(w, fluid):
-    """The flow domain, plus the DEM snapshot whose spheres the subvoxel boundary uses."""
+    """The flow domain, plus the DEM snapshot whose spheres the subvoxel and cutcell
+    boundaries use."""
     out = {"fluid": fluid}
-    if case_cfg(w.case, "flow")["boundary"] == "subvoxel":
+    if case_cfg(w.case, "flow")["boundary"] in ("subvoxel", "cutcell"):
         out["snapshot"] = dem_snapshot(w.case, w.snap)
     return out
 

@@ -6,13 +6,15 @@ snapshot) and its small permanent summary to ``output.summary`` (docs/artifacts.
 
 A solve that does not converge is still written (``converged = false`` and its residual)
 and flagged in the log; the upscaling carries the flag on. With ``flow.boundary:
-subvoxel`` the DEM snapshot (a declared input) gives the sphere surfaces.
+subvoxel`` (or ``cutcell``) the DEM snapshot (a declared input) gives the sphere surfaces;
+``cutcell`` solves on its own pressure mask (cells with a fluid fraction >= phi_min).
 """
 
 import logging
 
 from flowup.dem.snapshot import read_snapshot
 from flowup.flow import solve_stokes
+from flowup.flow.cutcell import cut_cells
 from flowup.flow.io import write_stokes, write_stokes_summary
 from flowup.flow.subvoxel import domain_surface
 from flowup.flow.summary import summarize
@@ -24,12 +26,19 @@ sm = snakemake  # noqa: F821 (injected by Snakemake)
 log = script_log(sm)
 cfg = dict(sm.params.flow)
 dom = read_fluid(sm.input.fluid)
-surface = None
-if cfg["boundary"] == "subvoxel":
+surface = cut = None
+fluid = dom.fluid
+if cfg["boundary"] in ("subvoxel", "cutcell"):
     snap = read_snapshot(sm.input.snapshot)
     surface = domain_surface(snap.positions, snap.radii, dom.origin, dom.voxel_size,
                              dom.fluid.shape, axis=dom.axis, pad_cells=dom.pad_cells)
-    log.info("subvoxel boundary: %d spheres of %s", snap.radii.size, sm.input.snapshot)
+    log.info("%s boundary: %d spheres of %s", cfg["boundary"], snap.radii.size,
+             sm.input.snapshot)
+if cfg["boundary"] == "cutcell":
+    cut = cut_cells(surface)
+    fluid = cut.fluid
+    log.info("cut cells: fluid fraction %.6f (sampled), %d pressure cells (rule I: %d)",
+             float(cut.volume.mean()), int(fluid.sum()), int(dom.fluid.sum()))
 # fail-early threshold of the solver (its own estimate); resources.mem_mb is only the
 # scheduler's reservation, from a cruder model
 mem_limit = int(cfg["mem_limit_mb"])
@@ -37,9 +46,10 @@ log.info("%s: domain %s, axis %s, voxel_size %s m, porosity (connected) %.6f, "
          "mem limit %d MB", sm.input.fluid, dom.fluid.shape, sm.wildcards.axis,
          list(dom.voxel_size), dom.porosity.get("connected", float("nan")), mem_limit)
 result = solve_stokes(
-    dom.fluid, dom.axis, voxel_size=dom.voxel_size, viscosity=cfg["viscosity"],
+    fluid, dom.axis, voxel_size=dom.voxel_size, viscosity=cfg["viscosity"],
     inflow_velocity=cfg["inflow_velocity"], tol=cfg["tolerance"],
-    mem_limit_mb=mem_limit, log=log.info, surface=surface, wall_treatment=cfg["wall"],
+    mem_limit_mb=mem_limit, log=log.info, surface=surface, cut=cut,
+    wall_treatment=cfg["wall"],
 )
 level = logging.INFO if result.converged else logging.WARNING
 log.log(level, "converged=%s residual=%.3e iterations=%d in %.1f s (%s, %d unknowns)",

@@ -44,8 +44,10 @@ def solves():
             raise ValueError(f"{fluid_path}: trimmed porosity differs between the axes")
         if float(res.viscosity) != meta["viscosity"]:
             raise ValueError(f"{stokes_path}: viscosity differs between the axes")
-        yield SolveFields(res.pressure, tuple(res.velocity), dom.fluid, dom.axis,
-                          res.voxel_size, dom.pad_cells)
+        # the solve's own cells too: flow.boundary cutcell has pressure (and flux) in
+        # cut cells whose centre is solid; for the other boundaries res.fluid is a subset
+        yield SolveFields(res.pressure, tuple(res.velocity), dom.fluid | res.fluid,
+                          dom.axis, res.voxel_size, dom.pad_cells)
 
 
 up = upscale_with(cfg["formula"], solves(), inset=cfg["inset"])

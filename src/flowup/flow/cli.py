@@ -12,7 +12,9 @@ Sphere input (``--grid N``): SPHERES is a CSV with header ``x,y,z,r`` or a flowu
 snapshot ``.h5``; the box (``--box``, default the snapshot's) gets ``N`` isotropic cells
 along its longest edge (:func:`flowup.pore.voxel_grid`), the rule-I grid is the solid;
 ``--boundary subvoxel`` puts the no-slip wall on the exact sphere surfaces
-(:mod:`flowup.flow.subvoxel`). ``K`` is then in the input's length unit squared per
+(:mod:`flowup.flow.subvoxel`), ``--boundary cutcell`` also takes the pressure cells and
+the face apertures of the continuity equation from the spheres
+(:mod:`flowup.flow.cutcell`). ``K`` is then in the input's length unit squared per
 viscosity unit. Periodic mode wraps spheres crossing a face around.
 """
 
@@ -64,9 +66,11 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the input is spheres: N cells along the longest box edge")
     sph.add_argument("--box", metavar="X0,Y0,Z0,X1,Y1,Z1",
                      help="box of the spheres (required for CSV; default: the snapshot's)")
-    sph.add_argument("--boundary", choices=("staircase", "subvoxel"), default="staircase",
+    sph.add_argument("--boundary", choices=("staircase", "subvoxel", "cutcell"),
+                     default="staircase",
                      help="no-slip on the rule-I voxel faces (staircase, default) or on "
-                     "the exact sphere surfaces (subvoxel, sphere input only)")
+                     "the exact sphere surfaces (subvoxel; cutcell: also cut-cell "
+                     "continuity; sphere input only)")
     raw = p.add_argument_group(".raw images")
     raw.add_argument("--shape", metavar="NX,NY,NZ", help="array shape (required for .raw)")
     raw.add_argument("--dtype", default="uint8", help="voxel type (default uint8)")
@@ -131,15 +135,15 @@ def run_inflow(solid: np.ndarray, args: argparse.Namespace, label: str,
                                 label=f"{label}, axis {AXIS_NAMES[a]}")
             porosity.update(image=dom.porosity["rule_I"], sample=dom.porosity["trimmed"])
             steps_by_axis[AXIS_NAMES[a]] = dict(dom.porosity)
-            res = solve_stokes(dom.fluid, a, voxel_size=args.voxel_size,
+            fluid, bopts = _boundary(dom.fluid, surfaces, dom, args.boundary)
+            res = solve_stokes(fluid, a, voxel_size=args.voxel_size,
                                viscosity=args.viscosity, tol=args.tol,
-                               mem_limit_mb=args.mem_limit_mb, log=log,
-                               surface=None if surfaces is None else surfaces(dom))
+                               mem_limit_mb=args.mem_limit_mb, log=log, **bopts)
             info = _solve_info(res)
             info.update(trim_cells=dom.trim_cells, pad_cells=dom.pad_cells,
                         domain_shape=list(dom.fluid.shape))
             per_axis[AXIS_NAMES[a]] = info
-            yield SolveFields(np.asarray(res.pressure), tuple(res.velocity), dom.fluid, a,
+            yield SolveFields(np.asarray(res.pressure), tuple(res.velocity), fluid, a,
                               args.voxel_size, dom.pad_cells)
 
     up = upscale(solves(), inset=args.inset)
@@ -154,6 +158,21 @@ def run_inflow(solid: np.ndarray, args: argparse.Namespace, label: str,
     }
 
 
+def _boundary(fluid: np.ndarray, surfaces: Any, dom: Any, boundary: str
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+    """Fluid mask and solver options of a boundary: the surface of ``dom`` (subvoxel,
+    cutcell), and for cutcell its fractions and pressure mask."""
+    if surfaces is None:
+        return fluid, {}
+    surface = surfaces(dom)
+    if boundary != "cutcell":
+        return fluid, {"surface": surface}
+    from flowup.flow.cutcell import cut_cells
+
+    cut = cut_cells(surface)
+    return cut.fluid, {"surface": surface, "cut": cut}
+
+
 def run_periodic(solid: np.ndarray, args: argparse.Namespace, label: str,
                  log: Any, surfaces: Any = None) -> dict[str, Any]:
     from flowup.flow import permeability_periodic, solve_periodic
@@ -161,9 +180,9 @@ def run_periodic(solid: np.ndarray, args: argparse.Namespace, label: str,
     fluid = ~solid
     if not fluid.any():
         raise PoreGeometryError(f"{label}: the image has no fluid voxel (all solid)")
+    fluid, bopts = _boundary(fluid, surfaces, None, getattr(args, "boundary", "staircase"))
     opts = dict(voxel_size=args.voxel_size, viscosity=args.viscosity, tol=args.tol,
-                mem_limit_mb=args.mem_limit_mb, log=log,
-                surface=None if surfaces is None else surfaces(None))
+                mem_limit_mb=args.mem_limit_mb, log=log, **bopts)
     per_axis = {}
     if args.axis == "all":
         K, results = permeability_periodic(fluid, **opts)
@@ -250,7 +269,7 @@ def sphere_problem(spheres: SphereInput, args: argparse.Namespace
         raise ValueError(f"{where}: no fluid cell on the {list(grid.shape)} grid")
     args.voxel_size = h
     surfaces = None
-    if args.boundary == "subvoxel":
+    if args.boundary in ("subvoxel", "cutcell"):
         def surfaces(dom: Any) -> Any:
             if dom is None:
                 return domain_surface(pos, rad, grid.origin, h, grid.shape)
@@ -287,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
             path, image_h = spheres.path, None
         else:
             if args.boundary != "staircase" or args.box is not None:
-                raise ValueError("--boundary subvoxel and --box need sphere input "
+                raise ValueError("--boundary subvoxel/cutcell and --box need sphere input "
                                  "(SPHERES --grid N)")
             shape = parse_shape(args.shape) if args.shape else None
             img = read_image(args.image, shape=shape, dtype=args.dtype, order=args.order)

@@ -125,7 +125,8 @@ class PipeSurface:
 
     def theta(self, d: int, e: int, sign: int, gshape: tuple[int, int, int]) -> np.ndarray:
         """Fractional distance from the face nodes of component ``d`` to the pipe wall
-        along ``sign * e_e`` (``theta_max`` along the axis or outside), clipped."""
+        along ``sign * e_e`` (``theta_max`` along the axis, ``theta_min`` at nodes outside
+        the pipe), clipped."""
         off = [0.5, 0.5, 0.5]
         off[d] = 0.0
         y = np.arange(gshape[1]) + off[1] - self.cy
@@ -139,5 +140,32 @@ class PipeSurface:
             wall = np.sqrt(np.where(ok, h2, 0.0))
             dist = np.where(ok, sign * wall - along if sign > 0 else along + wall, np.inf)
             out = np.where(ok, np.minimum(dist, self.theta_max), self.theta_max)
+        # nodes in the solid (faces of cut cells, flowup.flow.cutcell): the wall at the
+        # node, as SphereSurface does for nodes inside a sphere
+        out = np.where(yy**2 + zz**2 < self.radius**2, out, 0.0)
         out = np.clip(out, self.theta_min, self.theta_max)
         return np.broadcast_to(out, gshape).astype(np.float32)
+
+    def cut_cells(self, samples: int = 4, phi_min: float = 0.1,
+                  aperture_min: float = 0.05):
+        """Sampled fluid fractions of the cells and faces inside the pipe, as
+        :func:`flowup.flow.cutcell.cut_cells` gives them for spheres (periodic cell:
+        ``n_d`` faces along ``d``)."""
+        from flowup.flow.cutcell import CutCells
+
+        s = int(samples)
+        sub = (np.arange(s) + 0.5) / s
+
+        def inside(y: np.ndarray, z: np.ndarray) -> np.ndarray:
+            return (y - self.cy) ** 2 + (z - self.cz) ** 2 < self.radius**2
+
+        n0, n1, n2 = self.shape
+        y = (np.arange(n1)[:, None] + sub[None, :]).reshape(-1)  # s samples per cell
+        z = (np.arange(n2)[:, None] + sub[None, :]).reshape(-1)
+        cross = inside(y[:, None], z[None, :]).reshape(n1, s, n2, s).mean(axis=(1, 3))
+        on_y = inside(np.arange(n1)[:, None], z[None, :]).reshape(n1, n2, s).mean(axis=2)
+        on_z = inside(y[:, None], np.arange(n2)[None, :]).reshape(n1, s, n2).mean(axis=1)
+        volume = np.broadcast_to(cross, self.shape).astype(np.float32)
+        aps = tuple(np.broadcast_to(a, self.shape).astype(np.float32)
+                    for a in (cross, on_y, on_z))
+        return CutCells(volume, aps, phi_min, aperture_min)

@@ -129,6 +129,10 @@ class MacSystem:
         Pressure-unknown index of each full-numbering cell, -1 for pinned cells.
     component : numpy.ndarray of int64
         Connected-component label (0-based) of each full-numbering cell.
+    aperture : numpy.ndarray of float32 or None
+        Cut-cell continuity (:mod:`flowup.flow.cutcell`): the fluid area fraction of each
+        velocity unknown's face (blocks concatenated), which weights its column of the
+        divergence and its row of the gradient; None: every face is open (1).
     """
 
     shape: tuple[int, int, int]
@@ -146,6 +150,7 @@ class MacSystem:
     face_cells: tuple[np.ndarray, np.ndarray]
     full_to_reduced: np.ndarray
     component: np.ndarray
+    aperture: np.ndarray | None = None
 
     @property
     def n_u_blocks(self) -> tuple[int, int, int]:
@@ -240,6 +245,46 @@ def outlet_connected(fluid: np.ndarray, axis: int) -> np.ndarray:
     return keep[lab]
 
 
+def aperture_labels(mask: np.ndarray, apertures, periodic: bool) -> tuple[np.ndarray, int]:
+    """Components of ``mask`` connected through faces of positive aperture.
+
+    ``apertures[d]`` has the face-node shape of component ``d`` (``n_d`` faces along ``d``
+    when periodic, face ``m`` between cells ``m-1`` (wrapped) and ``m``; else ``n_d + 1``,
+    the domain-boundary faces connecting nothing). Labels 1..n, 0 off ``mask``.
+    """
+    shape = mask.shape
+    ncell = mask.size
+    lin = np.arange(ncell, dtype=np.int64).reshape(shape)
+    rows, cols = [], []
+    for d in range(3):
+        ap = np.asarray(apertures[d])
+        if periodic:
+            lo = np.roll(lin, 1, axis=d)
+            hi = lin
+            open_ = ap > 0
+        else:
+            nd = shape[d]
+            lo = _take(lin, d, 0, nd - 1)
+            hi = _take(lin, d, 1, nd)
+            open_ = _take(ap, d, 1, nd) > 0
+        ok = open_ & mask.reshape(-1)[lo] & mask.reshape(-1)[hi]
+        rows.append(lo[ok])
+        cols.append(hi[ok])
+    r = np.concatenate(rows)
+    c = np.concatenate(cols)
+    g = sp.coo_matrix((np.ones(r.size, dtype=np.int8), (r, c)), shape=(ncell, ncell))
+    _, comp = connected_components(g, directed=False)
+    flat_mask = mask.reshape(-1)
+    uniq, lab = np.unique(comp[flat_mask], return_inverse=True)
+    out = np.zeros(ncell, dtype=np.int64)
+    out[flat_mask] = lab + 1
+    return out.reshape(shape), int(uniq.size)
+
+
+def _take(a: np.ndarray, d: int, start: int, stop: int) -> np.ndarray:
+    return a[_sl(d, start, stop)]
+
+
 def inflow_profile(shape: tuple[int, int, int], axis: int) -> np.ndarray:
     """Dimensionless parabolic inflow on the inlet faces (peak 1 at the centre).
 
@@ -278,6 +323,7 @@ def assemble(
     wall_treatment: str = "corner_zero",
     surface: WallSurface | None = None,
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
+    apertures: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> MacSystem:
     """Assemble the dimensionless MAC Stokes system.
 
@@ -303,6 +349,13 @@ def assemble(
         cells; :func:`spacing_ratios`), with ``r_x r_y r_z = 1`` so that every cell has
         volume 1. Every coupling along ``e`` is scaled by ``1 / r_e^2`` and the gradient
         of component ``d`` by the face area ``1 / r_d`` (module doc). Default: cubes.
+    apertures : tuple of 3 numpy.ndarray, optional
+        Cut-cell continuity (:mod:`flowup.flow.cutcell`): the fluid area fraction of every
+        face, arrays of the face-node shape (``n_d`` faces along ``d`` when periodic).
+        Only faces with a positive aperture between two active cells carry velocity
+        unknowns; the gradient and divergence of a face are weighted by its aperture, and
+        cells are connected through open faces only. ``fluid`` is then the cut-cell
+        pressure mask (:attr:`flowup.flow.cutcell.CutCells.fluid`).
 
     Returns
     -------
@@ -330,8 +383,21 @@ def assemble(
     periodic = axis is None
     ncell = fluid.size
 
+    if apertures is not None:
+        apertures = tuple(np.asarray(a, dtype=np.float32) for a in apertures)
+        lab_ap, n_ap = aperture_labels(fluid, apertures, periodic)
     if periodic:
         active = fluid.copy()
+    elif apertures is not None:
+        outl = np.unique(np.take(lab_ap, -1, axis=axis))
+        keep = np.zeros(n_ap + 1, dtype=bool)
+        keep[outl[outl > 0]] = True
+        active = keep[lab_ap]
+        if not np.take(active, 0, axis=axis).any():
+            raise ValueError(
+                f"no open path from the inlet to the outlet along axis {axis} "
+                f"(cut-cell fluid cells: {int(fluid.sum())} of {ncell})"
+            )
     else:
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
@@ -351,7 +417,10 @@ def assemble(
     if periodic:
         if active.all():
             raise ValueError("periodic cell has no solid: the permeability is unbounded")
-        lab, ncomp = periodic_labels(active)
+        if apertures is not None:
+            lab, ncomp = lab_ap, n_ap
+        else:
+            lab, ncomp = periodic_labels(active)
         if ncomp == 0:
             raise ValueError("periodic cell has no fluid")
         flat_lab = lab.ravel()
@@ -373,6 +442,7 @@ def assemble(
     rhs_u = []
     face_dofs = []
     weights = []
+    face_ap = []
     dirichlet = (np.zeros(0, dtype=ix), np.zeros(0))
     u_offset = 0
     cont_rhs = np.zeros(pressure_cells.size)
@@ -402,6 +472,11 @@ def assemble(
             left = ext[_sl(d, 0, nd + 1)]
             right = ext[_sl(d, 1, nd + 2)]
         dof = left & right
+        if apertures is not None:
+            if apertures[d].shape != gshape:
+                raise ValueError(f"apertures[{d}] has shape {apertures[d].shape}, "
+                                 f"need {gshape}")
+            dof &= apertures[d] > 0
         if not periodic:
             dof[_sl(d, 0, 1)] = False  # inlet (Dirichlet) or lateral wall
             if d != axis:
@@ -419,6 +494,9 @@ def assemble(
         is_outlet = (coords[d] == nd) if (not periodic and d == axis) else np.zeros(nu, bool)
         w = np.where(is_outlet, 0.5, 1.0)
         weights.append(w)
+        apd = None if apertures is None else apertures[d].reshape(-1)[dofs_g].astype(float)
+        if apd is not None:
+            face_ap.append(apd)
         ud_flat = None
         if not periodic and d == axis:
             ud = np.zeros(fshape)
@@ -427,7 +505,10 @@ def assemble(
             ]
             ud_flat = ud.reshape(-1)
             nzf = np.flatnonzero(ud_flat)
-            dirichlet = (nzf, ud_flat[nzf])
+            # unpack() returns superficial face velocities: the inlet flux per face area
+            dval = ud_flat[nzf] if apertures is None else (
+                ud_flat[nzf] * apertures[d].reshape(-1)[nzf])
+            dirichlet = (nzf, dval)
 
         diag = np.zeros(nu)
         rhs = np.zeros(nu)
@@ -544,7 +625,10 @@ def assemble(
         rows_r = np.flatnonzero(rp >= 0)
         g_rows += [rows_l + u_offset, rows_r + u_offset]
         g_cols += [lp[rows_l], rp[rows_r]]
-        g_vals += [np.full(rows_l.size, -area[d]), np.full(rows_r.size, area[d])]
+        if apd is None:
+            g_vals += [np.full(rows_l.size, -area[d]), np.full(rows_r.size, area[d])]
+        else:
+            g_vals += [-area[d] * apd[rows_l], area[d] * apd[rows_r]]
 
         # continuity rhs: inlet faces are the low faces of the first cell layer;
         # G^T u = -div(u_dofs) = div(u_dirichlet) = -u_D there
@@ -555,7 +639,8 @@ def assemble(
             face0 = np.ravel_multi_index(np.unravel_index(cells0, shape), fshape)
             p0 = pidx[cells0]
             okp = p0 >= 0
-            cont_rhs[p0[okp]] -= area[d] * ud_flat[face0[okp]]
+            a0 = 1.0 if apertures is None else apertures[d].reshape(-1)[face0[okp]]
+            cont_rhs[p0[okp]] -= area[d] * a0 * ud_flat[face0[okp]]
 
         rhs_u.append(rhs)
         u_offset += nu
@@ -589,6 +674,7 @@ def assemble(
         face_cells=fc,
         full_to_reduced=full_to_reduced,
         component=component,
+        aperture=None if apertures is None else np.concatenate(face_ap).astype(np.float32),
     )
 
 
@@ -597,12 +683,18 @@ def periodic_rhs(system: MacSystem, direction: int) -> np.ndarray:
     rhs = np.zeros(system.n)
     off = int(sum(system.n_u_blocks[:direction]))
     rhs[off : off + system.n_u_blocks[direction]] = system.row_weight[direction]
+    if system.aperture is not None:  # the force acts on the fluid part of the face
+        rhs[off : off + system.n_u_blocks[direction]] *= system.aperture[
+            off : off + system.n_u_blocks[direction]]
     return rhs
 
 
 def unpack(system: MacSystem, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
     """Grid arrays from a solution vector: pressure (NaN off the active cells) and the
-    three staggered velocity arrays (Dirichlet inflow included, zero on wall faces)."""
+    three staggered velocity arrays (Dirichlet inflow included, zero on wall faces).
+
+    With cut-cell apertures the velocity is the superficial face velocity (aperture times
+    the unknown, i.e. the flux per face area)."""
     shape = system.shape
     p = np.full(int(np.prod(shape)), np.nan)
     p[system.pressure_cells] = x[system.n_u :]
@@ -616,6 +708,8 @@ def unpack(system: MacSystem, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarr
             u[system.dirichlet[0]] = system.dirichlet[1]
         m = system.face_dofs[d].size
         u[system.face_dofs[d]] = x[o : o + m]
+        if system.aperture is not None:
+            u[system.face_dofs[d]] *= system.aperture[o : o + m]
         o += m
         u = u.reshape(fs)
         if system.axis is None:

@@ -107,6 +107,8 @@ class BlockPreconditioner:
             else:
                 raise ValueError(f"unknown schur option {opts['schur']!r}")
         W = np.concatenate(wdiag)
+        if system.aperture is not None:  # cut-cell: G rows are scaled by the aperture
+            W *= system.aperture.astype(np.float64) ** 2
         S = schur_matrix(system, W)
         del W, wdiag
         singular = system.pinned_cells.size > 0

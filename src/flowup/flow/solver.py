@@ -37,6 +37,7 @@ SOLVER_DEFAULTS: dict = {
     "large_unknowns": 2_000_000,  # above: memory-lean retry (float32, GMRES(20))
     "wall_treatment": "corner_zero",  # tangential no-slip at staircase walls (docs/flow.md)
     "surface": None,  # flow.subvoxel.SphereSurface: sub-voxel no-slip (flow.boundary)
+    "cut": None,  # flow.cutcell.CutCells: cut-cell continuity (flow.boundary: cutcell)
     "log_every": 10,  # log the Krylov residual every this many iterations
     "fused_matvec": True,  # saddle-point product without temporaries (False: MacSystem's)
 }
@@ -420,6 +421,20 @@ def _validate(fluid, axis, voxel_size, viscosity, driving, name) -> np.ndarray:
     return f
 
 
+def _apertures(fluid: np.ndarray, cut) -> tuple[np.ndarray, ...] | None:
+    """Open apertures of a :class:`~flowup.flow.cutcell.CutCells` (None: none), checked
+    against the pressure mask the caller passes (``cut.fluid``)."""
+    if cut is None:
+        return None
+    if cut.volume.shape != fluid.shape:
+        raise ValueError(f"cut-cell fractions {cut.volume.shape} do not match the fluid "
+                         f"mask {fluid.shape}")
+    if not np.array_equal(cut.fluid, fluid):
+        raise ValueError("with cut-cell continuity the fluid mask must be cut.fluid "
+                         "(cells with volume fraction >= phi_min)")
+    return cut.open_apertures()
+
+
 # --------------------------------------------------------------------------- public API
 
 
@@ -492,6 +507,7 @@ def solve_stokes(
         t = time.perf_counter()
         rss.mark("assembly")
         system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"],
+                              apertures=_apertures(f, opts["cut"]),
                               spacing=rs)
         t_asm = time.perf_counter() - t
         if log is not None:
@@ -595,6 +611,7 @@ def solve_periodic(
     _check_memory(f, None, mem_limit_mb, log)
     with PeakRSS() as rss:
         system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
+                              apertures=_apertures(f, opts["cut"]),
                               spacing=mac.spacing_ratios(voxel_size)[1])
         t_asm = time.perf_counter() - t0
         out, _ = _solve_system(system, mac.periodic_rhs(system, axis), tol, opts, pre, log)
@@ -652,6 +669,7 @@ def permeability_periodic(
         with PeakRSS() as rss:
             if system is None:
                 system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
+                                      apertures=_apertures(f, opts["cut"]),
                                       spacing=mac.spacing_ratios(voxel_size)[1])
             if log is not None:
                 log(f"periodic solve, body force along axis {j}")

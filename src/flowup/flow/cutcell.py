@@ -1,0 +1,199 @@
+"""Cut-cell continuity on exact sphere surfaces (``flow.boundary: cutcell``).
+
+:mod:`flowup.flow.subvoxel` puts the no-slip wall of the velocity rows on the true
+sphere surfaces but keeps pressure and continuity on the rule-I (cell-centre) mask: a
+cell whose centre lies inside a sphere is closed even if most of it is fluid, so narrow
+throats that are open between the true spheres are shut on coarse grids. The cut-cell
+variant takes the geometry of the continuity equation from the spheres as well:
+
+* **fractions** (:func:`cut_fractions`): the fluid volume fraction ``phi`` of every cell
+  and the fluid area fraction (aperture) ``a`` of every face, by sampling ``s^3`` points
+  per cell and ``s^2`` per face (midpoint rule on a regular sub-grid, exact spheres,
+  clipped to the sample box as in :class:`~flowup.flow.subvoxel.SphereSurface`);
+* **pressure unknowns** in every cell with ``phi >= phi_min``, face-connected through
+  faces with ``a >= a_min`` (to the outlet in inflow mode);
+* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells; the
+  unknown is the mean velocity over the fluid part of the face, its flux ``a u``;
+* **continuity** is the balance of the aperture-weighted fluxes, ``sum a (u_hi - u_lo)``;
+  the gradient is its negative transpose (``a (p_hi - p_lo)`` in the momentum row), so
+  the saddle-point matrix stays symmetric and the block preconditioner applies (its
+  Schur approximation uses ``a^2 W``);
+* the **viscous rows** are those of ``subvoxel`` (Gibou et al. 2002 ``1/theta`` walls);
+  the body force of a periodic cell acts on the fluid part of the face, ``a f``;
+* the returned face velocity is the superficial one, ``a u`` (flux per face area), so
+  the flux through a cross-section, the periodic mean velocity and the Darcy upscaling
+  (:mod:`flowup.upscale`) need no change.
+
+Coordinates are in voxel units as in :mod:`flowup.flow.subvoxel`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: default sub-samples per cell edge for the fractions (measured, docs/flow.md)
+SAMPLES = 4
+#: default smallest cell fluid fraction that carries a pressure unknown
+PHI_MIN = 0.1
+#: default smallest face aperture that carries a velocity unknown
+APERTURE_MIN = 0.05
+
+_CHUNK = 1 << 19
+
+
+@dataclass(frozen=True)
+class CutCells:
+    """Fluid fractions of the cells and faces of a grid (cut-cell continuity).
+
+    Attributes
+    ----------
+    volume : numpy.ndarray of float32, shape ``shape``
+        Fluid volume fraction of each cell, in [0, 1].
+    apertures : tuple of 3 numpy.ndarray of float32
+        Fluid area fraction of each face of component ``d``, arrays of the face-node
+        shape (``shape`` with ``n_d + 1`` along ``d``, ``n_d`` when periodic), in [0, 1].
+    phi_min, aperture_min : float
+        Thresholds: cells with ``volume >= phi_min`` carry pressure, faces with
+        ``aperture >= aperture_min`` velocity.
+    """
+
+    volume: np.ndarray
+    apertures: tuple[np.ndarray, np.ndarray, np.ndarray]
+    phi_min: float = PHI_MIN
+    aperture_min: float = APERTURE_MIN
+
+    @property
+    def fluid(self) -> np.ndarray:
+        """Cells that carry a pressure unknown (before connectivity)."""
+        return self.volume >= self.phi_min
+
+    def open_apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Apertures with the faces below ``aperture_min`` set to 0."""
+        return tuple(np.where(a >= self.aperture_min, a, 0.0).astype(np.float32)
+                     for a in self.apertures)  # type: ignore[return-value]
+
+
+def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
+              aperture_min: float = APERTURE_MIN) -> CutCells:
+    """Cell and face fluid fractions of a :class:`~flowup.flow.subvoxel.SphereSurface`.
+
+    Parameters
+    ----------
+    surface : SphereSurface
+        Spheres in the voxel coordinates of the grid (periodic or clipped to a box).
+    samples : int
+        Sub-samples per cell edge (``samples^3`` per cell, ``samples^2`` per face).
+    phi_min, aperture_min : float
+        Thresholds of :class:`CutCells`.
+
+    Returns
+    -------
+    CutCells
+    """
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples!r}")
+    if not (0.0 < phi_min <= 1.0 and 0.0 < aperture_min <= 1.0):
+        raise ValueError(f"need 0 < phi_min, aperture_min <= 1, got {phi_min!r}, "
+                         f"{aperture_min!r}")
+    shape = tuple(int(s) for s in surface.shape)
+    periodic = bool(surface.periodic)
+    kw = dict(periodic=periodic, box_lo=surface.box_lo, box_hi=surface.box_hi,
+              spacing=surface.spacing)
+    volume = sampled_fraction(surface.centres, surface.radii, shape, None, samples, **kw)
+    aps = []
+    for d in range(3):
+        gshape = list(shape)
+        if not periodic:
+            gshape[d] += 1
+        aps.append(sampled_fraction(surface.centres, surface.radii, tuple(gshape), d,
+                                    samples, **kw))
+    return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min))
+
+
+def sampled_fraction(
+    centres: np.ndarray,
+    radii: np.ndarray,
+    shape: tuple[int, int, int],
+    d: int | None,
+    samples: int,
+    periodic: bool = False,
+    box_lo: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    box_hi: tuple[float, float, float] | None = None,
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> np.ndarray:
+    """Fluid fraction of cells (``d`` None) or faces of component ``d``, sampled.
+
+    Cell ``(i, j, k)`` is sampled at ``(i + (a + 1/2)/s, ...)``, ``a = 0 .. s-1``, on
+    every axis; a face of component ``d`` at index ``m`` at ``x_d = m`` and the same
+    sub-grid across. A sample is solid if it lies inside (or on) a sphere and inside the
+    box ``box_lo .. box_hi`` (non-periodic); spheres and samples wrap when periodic.
+
+    Parameters
+    ----------
+    centres, radii : numpy.ndarray
+        Spheres in voxel units (``radii`` in the unit of ``spacing``).
+    shape : tuple of int
+        Cell shape, or face-node shape of component ``d``.
+    d : int or None
+        Face component, or None for cells.
+    samples : int
+        Sub-samples per cell edge.
+    periodic, box_lo, box_hi, spacing
+        As in :class:`~flowup.flow.subvoxel.SphereSurface`.
+
+    Returns
+    -------
+    numpy.ndarray of float32, shape ``shape``
+    """
+    s = int(samples)
+    shape = tuple(int(x) for x in shape)
+    c = np.asarray(centres, dtype=float).reshape(-1, 3)
+    r = np.asarray(radii, dtype=float).reshape(-1)
+    sp = np.asarray(spacing, dtype=float).reshape(3)
+    k = np.array([1 if j == d else s for j in range(3)])
+    fine = tuple(int(shape[j] * k[j]) for j in range(3))
+    # sample coordinate along j: (I + off_j) / k_j (I the fine index)
+    off = np.array([0.0 if j == d else 0.5 for j in range(3)])
+    solid = np.zeros(fine, dtype=bool)
+    flat = solid.reshape(-1)
+    strides = np.array([fine[1] * fine[2], fine[2], 1], dtype=np.int64)
+    hi = np.asarray(shape if box_hi is None else box_hi, dtype=float)
+    lo = np.asarray(box_lo, dtype=float)
+    if c.shape[0]:
+        # fine-index range of each sphere along each axis
+        first = np.ceil((c - r[:, None] / sp) * k - off).astype(np.int64)
+        last = np.floor((c + r[:, None] / sp) * k - off).astype(np.int64)
+        width = np.maximum(last - first + 1, 0)
+        key = width[:, 0] * 100_000_000 + width[:, 1] * 10_000 + width[:, 2]
+        for kv in np.unique(key):
+            sel = np.flatnonzero(key == kv)
+            w = width[sel[0]]
+            if np.any(w == 0):
+                continue
+            per = max(1, _CHUNK // int(w.prod()))
+            for s0 in range(0, sel.size, per):
+                idx = sel[s0 : s0 + per]
+                d2 = np.zeros((idx.size, *w))
+                lin = np.zeros((idx.size, *w), dtype=np.int64)
+                valid = np.ones((idx.size, *w), dtype=bool)
+                for j in range(3):
+                    cells = first[idx, j, None] + np.arange(w[j])[None, :]
+                    x = (cells + off[j]) / k[j]  # voxel coordinate of the samples
+                    dist = (x - c[idx, j, None]) * sp[j]
+                    view = [slice(None), None, None, None]
+                    view[j + 1] = slice(None)
+                    d2 += (dist * dist)[tuple(view)]
+                    if periodic:
+                        cj = np.mod(cells, fine[j])
+                    else:
+                        ok = (cells >= 0) & (cells < fine[j]) & (x >= lo[j]) & (x <= hi[j])
+                        valid &= ok[tuple(view)]
+                        cj = np.clip(cells, 0, fine[j] - 1)
+                    lin += (cj * strides[j])[tuple(view)]
+                hit = valid & (d2 <= (r[idx] ** 2)[:, None, None, None])
+                flat[lin[hit]] = True
+    blocks = solid.reshape(shape[0], k[0], shape[1], k[1], shape[2], k[2])
+    frac = 1.0 - blocks.sum(axis=(1, 3, 5), dtype=np.int32) / float(k.prod())
+    return frac.astype(np.float32)

@@ -1,0 +1,169 @@
+"""Cut-cell continuity on exact sphere (and pipe) surfaces, ``flow.boundary: cutcell``.
+
+References as in test_flow_subvoxel.py: Poiseuille flow in a circular pipe off the grid,
+simple-cubic arrays against Zick & Homsy (1982, Table 2). Plus the sampled fractions
+against the exact sphere volume and cross-section, and the discrete flux balance.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_flow_subvoxel import ZICK_HOMSY_SC, pipe_error, random_spheres, sc_error
+
+from flowup.config import ConfigError, load_config, resolve_cases
+from flowup.flow import mac, solve_periodic, solve_stokes
+from flowup.flow.cutcell import CutCells, cut_cells, sampled_fraction
+from flowup.flow.geometries import PipeSurface
+from flowup.flow.subvoxel import SphereSurface, sphere_fluid
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_sampled_volume_and_aperture_of_a_sphere():
+    """Midpoint sampling of one sphere (radius 3.3 cells, off the grid): the sampled solid
+    volume and the sampled cross-section of a face plane approach 4/3 pi r^3 and
+    pi (r^2 - z^2) as the samples are refined (measured: 1.7 % / 0.4 % off at 2 / 8
+    samples per edge for the volume)."""
+    c, r = np.array([[6.23, 5.87, 6.41]]), np.array([3.3])
+    shape = (13, 12, 13)
+    exact = 4 / 3 * np.pi * r[0] ** 3
+    errs = []
+    for s in (2, 4, 8):
+        vol = sampled_fraction(c, r, shape, None, s)
+        assert vol.shape == shape and vol.min() >= 0 and vol.max() <= 1
+        errs.append(abs((1 - vol).sum() / exact - 1))
+    assert errs[2] < errs[0] and errs[2] < 0.01
+    # faces of component 0 at x = 6: a disc of radius sqrt(r^2 - 0.23^2)
+    ap = sampled_fraction(c, r, (14, 12, 13), 0, 8)
+    disc = np.pi * (r[0] ** 2 - 0.23**2)
+    assert abs((1 - ap[6]).sum() / disc - 1) < 0.01
+    assert np.all(ap[0] == 1) and np.all(ap[13] == 1)  # planes that miss the sphere
+
+
+def test_fractions_periodic_wrap_and_box_clip():
+    """A sphere across the periodic boundary has the volume of one inside the grid; an
+    inflow surface clips the spheres to the box (the pad before ``box_lo`` is fluid)."""
+    r = np.array([2.5])
+    inner = cut_cells(SphereSurface(np.array([[6.0, 6.0, 6.0]]), r, (12, 12, 12),
+                                    periodic=True))
+    wrapped = cut_cells(SphereSurface(np.array([[0.0, 6.0, 11.5]]), r, (12, 12, 12),
+                                      periodic=True))
+    assert abs(inner.volume.sum() - wrapped.volume.sum()) < 1e-3
+    clipped = cut_cells(SphereSurface(np.array([[3.0, 6.0, 6.0]]), r, (12, 12, 12),
+                                      box_lo=(3.0, 0.0, 0.0)))
+    assert np.all(clipped.volume[:3] == 1) and clipped.volume[3:].min() < 1
+    assert np.all(clipped.apertures[0][:3] == 1)
+
+
+def test_open_faces_everywhere_is_the_plain_assembly():
+    """Apertures of 1 on every face give exactly the rule-I system (inflow and periodic)."""
+    c, r = random_spheres(25, 14.0, 2)
+    fluid = sphere_fluid(c, r, (14, 14, 14), periodic=True)
+    for axis in (0, None):
+        gsh = [mac.face_shape(fluid.shape, d) for d in range(3)]
+        if axis is None:
+            gsh = [fluid.shape] * 3
+        ones = tuple(np.ones(g, dtype=np.float32) for g in gsh)
+        fl = fluid if axis is None else mac.outlet_connected(fluid, axis)
+        a = mac.assemble(fl, axis, apertures=ones)
+        b = mac.assemble(fl, axis)
+        assert abs(a.G - b.G).max() == 0 and np.array_equal(a.rhs, b.rhs)
+        for x, y in zip(a.A, b.A, strict=True):
+            assert abs(x - y).max() == 0
+
+
+def test_cutcell_system_is_symmetric_and_weighs_the_divergence_by_apertures():
+    c, r = random_spheres(30, 16.0, 5)
+    surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
+    cut = cut_cells(surf)
+    system = mac.assemble(cut.fluid, None, surface=surf, apertures=cut.open_apertures())
+    K = system.to_csr()
+    assert abs(K - K.T).max() < 1e-12
+    # every G row is -a, +a (unit face area) with a the aperture of the row's face
+    g = abs(system.G.tocsr())
+    np.testing.assert_allclose(g.max(axis=1).toarray().ravel(), system.aperture,
+                               rtol=1e-6)
+    assert system.aperture.min() >= cut.aperture_min
+    # more pressure cells than the rule-I mask: cells whose centre is solid
+    assert system.n_p > mac.assemble(sphere_fluid(c, r, (16, 16, 16), periodic=True),
+                                     None).n_p
+
+
+def test_inflow_flux_is_conserved_through_every_cross_section():
+    """The returned face velocity is the superficial one (aperture x unknown): its sum
+    over each face plane normal to the flow is the same flux (discrete continuity)."""
+    c, r = random_spheres(20, 18.0, 7)
+    shape = (20, 18, 18)
+    surf = SphereSurface(c + [2.0, 0, 0], r, shape, box_lo=(2.0, 0.0, 0.0))
+    cut = cut_cells(surf)
+    res = solve_stokes(cut.fluid, 0, surface=surf, cut=cut, tol=1e-10)
+    assert res.converged
+    flux = res.velocity[0].sum(axis=(1, 2))
+    np.testing.assert_allclose(flux, flux[0], rtol=1e-7)
+
+
+def test_cut_fluid_mask_is_required():
+    surf = SphereSurface(np.array([[6.0, 6.0, 6.0]]), [2.5], (12, 12, 12), periodic=True)
+    cut = cut_cells(surf)
+    with pytest.raises(ValueError, match="cut.fluid"):
+        solve_periodic(sphere_fluid(surf.centres, surf.radii, (12, 12, 12), periodic=True),
+                       0, surface=surf, cut=cut)
+    with pytest.raises(ValueError, match="samples"):
+        cut_cells(surf, samples=0)
+    assert isinstance(cut, CutCells) and cut.fluid.sum() > 0
+
+
+def cut_pipe_error(radius: float) -> float:
+    n = int(np.ceil(2 * radius)) + 2
+    ps = PipeSurface((2, n, n), radius, n / 2 + 0.17, n / 2 - 0.11)
+    cut = ps.cut_cells()
+    r = solve_periodic(cut.fluid, 0, surface=ps, cut=cut)
+    assert r.converged
+    return r.velocity[0][:1].sum() / (np.pi * radius**4 / 8) - 1
+
+
+def test_pipe_poiseuille_cutcell_second_order():
+    """Measured (docs/flow.md): cutcell -0.52 %, -0.41 %, -0.18 %, -0.01 %, -0.02 %,
+    +0.01 % at R = 3.3 .. 18.7 cells; subvoxel +3.2 % .. +0.12 % (order 1.9)."""
+    radii = np.array([3.3, 4.7, 6.6, 9.4])
+    err = np.array([cut_pipe_error(R) for R in radii])
+    order = -np.polyfit(np.log(radii), np.log(np.abs(err)), 1)[0]
+    assert order > 1.5
+    assert abs(err[-1]) < 1e-3
+    assert abs(err[0]) < 0.5 * abs(pipe_error(radii[0], True))
+
+
+def sc_error_cut(n: int, c: float) -> float:
+    a = (3 * c / (4 * np.pi)) ** (1 / 3) * n
+    centre = np.array([[n / 2, n / 2, n / 2]])
+    surf = SphereSurface(centre, [a], (n, n, n), periodic=True)
+    cut = cut_cells(surf)
+    r = solve_periodic(cut.fluid, 0, surface=surf, cut=cut)
+    assert r.converged
+    return r.velocity[0][:n].sum() / n**3 / (n**3 / (6 * np.pi * a * ZICK_HOMSY_SC[c])) - 1
+
+
+@pytest.mark.parametrize("n", [12, 16])
+def test_simple_cubic_array_cutcell_vs_zick_homsy(n):
+    """Measured (docs/flow.md): cutcell at 12 cells +0.8 % .. +4.1 % (c = 0.027 and
+    0.343 above 3 %), at 16 cells +1.0 % .. +2.1 %; subvoxel up to 4.8 % / 3.6 %."""
+    cs = list(ZICK_HOMSY_SC)
+    cc = np.array([sc_error_cut(n, c) for c in cs])
+    assert np.abs(cc).max() < (0.045 if n == 12 else 0.025)
+    if n == 16:
+        assert np.abs(cc).max() < np.abs([sc_error(n, c, "subvoxel") for c in cs]).max()
+
+
+def test_config_cutcell_needs_eq19():
+    cfg = load_config(ROOT / "config" / "cases.yaml")
+    cfg.setdefault("defaults", {}).setdefault("flow", {})["boundary"] = "cutcell"
+    with pytest.raises(ConfigError, match=r"case 'A', key 'comparison.snapshots'"):
+        resolve_cases(cfg)  # the conventions comparison needs the hybge-flow3d formula
+    cfg["cases"]["A"].pop("comparison")
+    assert resolve_cases(cfg)["A"]["flow"]["boundary"] == "cutcell"
+    cfg["profile"] = "paper"  # hybge-flow3d conventions: its formula
+    with pytest.raises(ConfigError, match=r"case 'A', key 'flow.boundary'.*eq19"):
+        resolve_cases(cfg)
