@@ -167,3 +167,28 @@ def test_config_cutcell_needs_eq19():
     cfg["profile"] = "paper"  # hybge-flow3d conventions: its formula
     with pytest.raises(ConfigError, match=r"case 'A', key 'flow.boundary'.*eq19"):
         resolve_cases(cfg)
+
+
+def bcc_kappa_cut(n: int, c: float) -> float:
+    """kappa / L^2 of the body-centred cubic array of test_flow_subvoxel, cutcell."""
+    a = (3 * c / (8 * np.pi)) ** (1 / 3) * n
+    centres = np.array([[0.0, 0.0, 0.0], [n / 2, n / 2, n / 2]]) + 0.25
+    surf = SphereSurface(centres, [a, a], (n, n, n), periodic=True)
+    cut = cut_cells(surf)
+    r = solve_periodic(cut.fluid, 0, surface=surf, cut=cut)
+    assert r.converged
+    return r.velocity[0][:n].sum() / n**3 / n**2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("c", [0.1, 0.5])
+def test_bcc_array_cutcell_self_convergence(c):
+    """cutcell at 16 and 24 cells against cutcell at 48 (measured +1.0 / +0.4 % at c =
+    0.1, +1.8 / +0.7 % at c = 0.5), the error falling; at 48 cells within 1 % of
+    subvoxel (measured +0.2 %, +0.7 %)."""
+    from test_flow_subvoxel import bcc_kappa
+
+    ref = bcc_kappa_cut(48, c)
+    assert abs(ref / bcc_kappa(48, c, "subvoxel") - 1) < 0.01
+    e16, e24 = (abs(bcc_kappa_cut(n, c) / ref - 1) for n in (16, 24))
+    assert e16 < 0.025 and e24 < 0.6 * e16

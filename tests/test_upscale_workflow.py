@@ -42,13 +42,15 @@ def run(tmp_path_factory):
     cfg["cases"] = {"A": {"flow": {"axes": ["x", "y", "z"]},
                           "comparison": {"snapshots": ["01"], "grid_n": 16}},
                     "N": {"base": "A", "flow": {"tolerance": 1e-30, "axes": ["x"]}},
-                    "S": {"base": "A", "flow": {"boundary": "subvoxel", "axes": ["x"]}}}
+                    "S": {"base": "A", "flow": {"boundary": "subvoxel", "axes": ["x"]}},
+                    "C": {"base": "A", "flow": {"boundary": "cutcell", "axes": ["x"]}}}
     copy_workflow(work, cfg)
-    for case in ("A", "N", "S"):
+    for case in ("A", "N", "S", "C"):
         (work / "results" / case / "dem").mkdir(parents=True)
         _snapshot(work / "results" / case / "dem" / "snap_01.h5", 1, 100, "L")
     snakemake(work, "results/A/upscale/K_01.h5", "results/N/upscale/K_01.h5",
-              "results/S/upscale/K_01.h5", "results/A/comparison/table.csv")
+              "results/S/upscale/K_01.h5", "results/C/upscale/K_01.h5",
+              "results/A/comparison/table.csv")
     return work
 
 
@@ -104,6 +106,21 @@ def test_subvoxel_boundary_reads_the_snapshot_spheres(run):
     ka = float(read_artifact(run / "results/A/upscale/K_01.h5")["K_diag"][0])
     assert ks > 0 and ks != pytest.approx(ka, rel=1e-3)
     assert ks == pytest.approx(ka, rel=0.5)
+
+
+def test_cutcell_boundary_solves_on_its_own_mask(run):
+    """flow.boundary: cutcell reads the snapshot too, solves on the cut-cell mask (more
+    cells than rule I) and upscales with it (anisotropic per-axis cells here)."""
+    log = (run / "logs/flow/C/stokes_01_x.log").read_text()
+    assert "cutcell boundary: 150 spheres" in log and "converged=True" in log
+    assert "cut cells: fluid fraction" in log
+    c = read_artifact(run / "results/C/flow/stokes_01_x.h5")
+    a = read_artifact(run / "results/A/flow/stokes_01_x.h5")
+    assert c.attrs["boundary"] == "cutcell"
+    assert (np.asarray(c["slices/x/fluid"]).sum() > np.asarray(a["slices/x/fluid"]).sum())
+    kc = float(read_artifact(run / "results/C/upscale/K_01.h5")["K_diag"][0])
+    ks = float(read_artifact(run / "results/S/upscale/K_01.h5")["K_diag"][0])
+    assert kc > 0 and kc != pytest.approx(ks, rel=1e-3) and kc == pytest.approx(ks, rel=0.5)
 
 
 def test_comparison_chain_runs_through_the_main_rules(run):
