@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from flowup.flow import mac, solve_periodic, solve_stokes
+from flowup.flow.cutcell import cut_cells
 from flowup.flow.subvoxel import SphereSurface, sphere_fluid
 from flowup.pore import pore_geometry, voxel_grid, voxelize
 from flowup.upscale import darcy_averages
@@ -150,8 +151,11 @@ def periodic_packing_K(n: tuple[int, int, int], boundary: str) -> np.ndarray:
     c, r = centres / h, np.full(6, 0.2 / h0)
     fluid = sphere_fluid(c, r, n, periodic=True, spacing=rs)
     opts = {}
-    if boundary == "subvoxel":
+    if boundary in ("subvoxel", "cutcell"):
         opts["surface"] = SphereSurface(c, r, n, periodic=True, spacing=rs)
+    if boundary == "cutcell":
+        opts["cut"] = cut_cells(opts["surface"])
+        fluid = opts["cut"].fluid
     ks = []
     for d in (0, 2):
         res = solve_periodic(fluid, d, voxel_size=tuple(h), tol=1e-10, **opts)
@@ -161,13 +165,14 @@ def periodic_packing_K(n: tuple[int, int, int], boundary: str) -> np.ndarray:
     return np.asarray(ks)
 
 
-@pytest.mark.parametrize("boundary", ["staircase", "subvoxel"])
+@pytest.mark.parametrize("boundary", ["staircase", "subvoxel", "cutcell"])
 def test_packing_K_cubic_vs_per_axis_within_discretisation_error(boundary):
     # the same periodic packing in cubic cells (16 x 16 x 14, h = 1/16) and in per-axis
     # cells (16 x 16 x 16, h_z = 0.875/16 = 0.875 h_x): K differs between the two by less
     # than the discretisation error (cubic 16 -> 32); on the finer pair by less than a
     # third of it. Measured: staircase 0.1 % / 0.02 % (disc. 3.6 %), subvoxel 0.7 % /
-    # 0.04 % (disc. 2.4 %)
+    # 0.04 % (disc. 2.4 %), cutcell (fractions sampled on the per-axis cells) 0.6 % /
+    # 0.13 % (disc. 2.6 %)
     cubic, per_axis = (periodic_packing_K(n, boundary) for n in ((16, 16, 14), (16, 16, 16)))
     cubic2, per_axis2 = (periodic_packing_K(n, boundary) for n in ((32, 32, 28), (32, 32, 32)))
     disc = np.abs(cubic - cubic2)
