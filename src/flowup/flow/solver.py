@@ -550,8 +550,12 @@ def solve_stokes(
 def _periodic_result(system, out, direction, voxel_size, viscosity, body_force, seconds,
                      peak_mb, t_asm=0.0) -> StokesResult:
     p, vel = mac.unpack(system, out.x)
-    # zero mean pressure per connected component
-    lab, ncomp = mac.periodic_labels(system.active)
+    # zero mean pressure per connected component (the assembly's components: with
+    # cut-cell apertures cells connect through open faces only)
+    ncomp = int(system.pinned_cells.size)
+    lab = np.zeros(system.active.size, dtype=np.int64)
+    lab[system.active_cells] = system.component.astype(np.int64) + 1
+    lab = lab.reshape(system.active.shape)
     if ncomp:
         means = np.bincount(lab[system.active], weights=p[system.active],
                             minlength=ncomp + 1) / np.maximum(
