@@ -349,13 +349,18 @@ def test_editing_one_case_reruns_only_that_case(run):
         (run / "config" / "cases.yaml").write_text(yaml.safe_dump(CONFIG))
 
 
-def test_default_config_dry_run_lists_all_stages_for_all_cases(tmp_path):
+def dry_run_default_config(tmp_path, *args):
+    """`snakemake -n` of the shipped config/cases.yaml in a copy of the workflow; its log."""
     copy_workflow(tmp_path)
     shutil.copy2(ROOT / "config" / "cases.yaml", tmp_path / "config" / "cases.yaml")
-    out = subprocess.run([SNAKEMAKE, "-n", "--cores", "2"], cwd=tmp_path,
-                         capture_output=True, text=True, timeout=300)
+    out = subprocess.run([SNAKEMAKE, "-n", *args], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
-    text = out.stdout + out.stderr
+    return out.stdout + out.stderr
+
+
+def test_default_config_dry_run_lists_all_stages_for_all_cases(tmp_path):
+    text = dry_run_default_config(tmp_path, "--cores", "2")
     for rule in ("dem_packing", "dem_prepare", "dem_level", "dem_removal_sets", "dem_remove",
                  "pore_voxelize", "pore_geometry", "flow_stokes", "upscale_K", "fit_table",
                  "fit_ck", "biot_example", "biot_case", "report_summary",
@@ -375,12 +380,7 @@ def test_default_config_dry_run_lists_all_stages_for_all_cases(tmp_path):
 def test_run_cases_dry_run_has_only_the_selected_chains(tmp_path):
     """`--config 'run_cases=[C,D.r]'`: the chains of C, D and D.r (D.r's snapshots come from
     D's DEM) and a summary over them; nothing of A, B1, B2."""
-    copy_workflow(tmp_path)
-    shutil.copy2(ROOT / "config" / "cases.yaml", tmp_path / "config" / "cases.yaml")
-    out = subprocess.run([SNAKEMAKE, "-n", "--cores", "2", "--config", "run_cases=[C,D.r]"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr[-3000:]
-    text = out.stdout + out.stderr
+    text = dry_run_default_config(tmp_path, "--cores", "2", "--config", "run_cases=[C,D.r]")
     for case in ("C", "D", "D.r"):
         assert f"results/{case}/fit/table.csv" in text
     for case in ("A", "B1", "B2"):
@@ -390,12 +390,7 @@ def test_run_cases_dry_run_has_only_the_selected_chains(tmp_path):
 
 def test_slurm_profile_dry_runs(tmp_path):
     pytest.importorskip("snakemake_executor_plugin_slurm")
-    copy_workflow(tmp_path)
-    shutil.copy2(ROOT / "config" / "cases.yaml", tmp_path / "config" / "cases.yaml")
-    out = subprocess.run([SNAKEMAKE, "-n", "--profile", "profiles/slurm", "--cores", "8"],
-                         cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert out.returncode == 0, out.stderr[-3000:]
-    text = out.stdout + out.stderr
+    text = dry_run_default_config(tmp_path, "--profile", "profiles/slurm", "--cores", "8")
     # 321 solves of the main chain, 3 of the Richardson grid, 3 of the comparison
     assert re.search(r"^flow_stokes\s+327", text, re.M)
     # the profile's runtime of flow_stokes holds for the fine-grid solves too
