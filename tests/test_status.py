@@ -116,8 +116,24 @@ def test_without_config_and_pending(tmp_path, capsys):
     z = st["cases"]["Z"]
     assert z["snapshots"] == {"done": 1, "expected": -1, "failed": 0, "pending": 0}
     assert z["state"] == "in progress"
-    assert status.main([str(res), "--config", str(tmp_path / "absent.yaml")]) == 0
-    assert "1/?" in capsys.readouterr().out
+    assert "1/?" in status.format_status(st)
+    # a config named on the command line must exist
+    assert status.main([str(res), "--config", str(tmp_path / "absent.yaml")]) == 1
+    assert "absent.yaml: config file not found" in capsys.readouterr().err
+
+
+def test_config_overlays_layer_like_snakemake(tree, capsys):
+    """--config cases.yaml --config overlay.yaml: the overlay's keys win (A solves only x)
+    and its run_cases drops B from the expected cases."""
+    overlay = tree / "config" / "overlay.yaml"
+    overlay.write_text("run_cases: [A]\ncases:\n  A: {flow: {axes: [x]}}\n")
+    st = status.collect(tree / "results", [tree / "config" / "cases.yaml", overlay])
+    assert st["cases"]["A"]["solves"]["expected"] == 3
+    # B is no longer expected; its directory is still listed, with unknown counts
+    assert st["cases"]["B"]["snapshots"]["expected"] == -1
+    assert status.main([str(tree / "results"), "--config", str(tree / "config" / "cases.yaml"),
+                        "--config", str(overlay)]) == 0
+    assert "cases.yaml + " in capsys.readouterr().out
 
 
 def test_missing_results_dir(tmp_path, capsys):

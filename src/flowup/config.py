@@ -576,6 +576,32 @@ def load_config(path: str | Path) -> dict[str, Any]:
     return data
 
 
+def load_configs(paths: list[str | Path]) -> dict[str, Any]:
+    """Config files layered like ``snakemake --configfile A B``: each later file's keys
+    merge into the earlier ones (mappings recursively, anything else replaced).
+
+    >>> merge_config({"cases": {"A": {"dem": {"seed": 1}}}}, {"cases": {"A": {"pore": {}}}})
+    {'cases': {'A': {'dem': {'seed': 1}, 'pore': {}}}}
+    """
+    if not paths:
+        raise ConfigError("no config file given")
+    out: dict[str, Any] = {}
+    for path in paths:
+        out = merge_config(out, load_config(path))
+    return out
+
+
+def merge_config(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``base`` with ``over`` merged in (Snakemake's rule for config files); new dict."""
+    out = copy.deepcopy(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = merge_config(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="flowup validate",

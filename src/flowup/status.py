@@ -178,13 +178,13 @@ def failed_logs(log_dir: Path, case: str, results_case_dir: Path) -> list[str]:
     return out
 
 
-def _expected(config_path: Path | None) -> dict[str, dict[str, Any]]:
-    """Per case: snaps and axes from a cases.yaml (empty when absent/invalid)."""
-    if config_path is None or not config_path.is_file():
+def _expected(config_paths: list[Path]) -> dict[str, dict[str, Any]]:
+    """Per case: snaps and axes from cases.yaml and its overlays (empty when absent)."""
+    if not config_paths or not config_paths[0].is_file():
         return {}
     from flowup import config as fcfg
 
-    cases = fcfg.resolve_cases(fcfg.load_config(config_path))
+    cases = fcfg.resolve_cases(fcfg.load_configs(config_paths))
     out = {}
     for name, case in cases.items():
         snaps = [s.snap for s in fcfg.snapshots(case, cases)]
@@ -379,13 +379,22 @@ def format_disk(disk: dict[str, Any]) -> list[str]:
 
 def collect(
     results_dir: str | os.PathLike,
-    config_path: str | os.PathLike | None = None,
+    config_path: str | os.PathLike | list[str | os.PathLike] | None = None,
     log_dir: str | os.PathLike | None = None,
 ) -> dict[str, Any]:
-    """Status of every case (from the config, plus any other case directory found)."""
+    """Status of every case (from the config, plus any other case directory found).
+
+    ``config_path`` may be a list: cases.yaml followed by overlays such as
+    config/paper.yaml, layered as ``snakemake --configfile`` does (a ``run_cases`` key
+    limits the cases expected)."""
     results = Path(results_dir)
-    cfg = Path(config_path) if config_path is not None else None
-    expected = _expected(cfg)
+    if config_path is None:
+        paths: list[Path] = []
+    elif isinstance(config_path, (list, tuple)):
+        paths = [Path(p) for p in config_path]
+    else:
+        paths = [Path(config_path)]
+    expected = _expected(paths)
     logs = Path(log_dir) if log_dir is not None else None
     found = sorted(
         p.name for p in results.iterdir()
@@ -395,7 +404,7 @@ def collect(
     statuses = [case_status(results, c, expected.get(c), logs) for c in cases]
     return {
         "results_dir": str(results),
-        "config": str(cfg) if cfg is not None and cfg.is_file() else None,
+        "config": " + ".join(map(str, paths)) if paths and paths[0].is_file() else None,
         "cases": {s.case: s.as_dict() for s in statuses},
         "biot_examples": biot_examples_status(results, logs),
         "summary": (results / "summary.md").is_file(),
@@ -458,9 +467,11 @@ def main(argv: list[str] | None = None) -> int:
         "per stage.",
     )
     parser.add_argument("results", nargs="?", default="results", help="results directory")
-    parser.add_argument("--config", default=None,
+    parser.add_argument("--config", action="append", default=None,
                         help="cases.yaml for the expected counts (default: RESULTS/../config/"
-                        "cases.yaml, else ./config/cases.yaml)")
+                        "cases.yaml, else ./config/cases.yaml); repeat it for overlays, "
+                        "as for snakemake --configfile: --config config/cases.yaml --config "
+                        "config/paper.yaml")
     parser.add_argument("--logs", default=None, help="log directory (default: RESULTS/../logs)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
@@ -468,9 +479,14 @@ def main(argv: list[str] | None = None) -> int:
     if not results.is_dir():
         print(f"error: {results}: no such results directory", file=sys.stderr)
         return 1
-    config = Path(args.config) if args.config else next(
-        (p for p in (results.resolve().parent / "config" / "cases.yaml",
-                     Path("config") / "cases.yaml") if p.is_file()), None)
+    default = next((p for p in (results.resolve().parent / "config" / "cases.yaml",
+                                Path("config") / "cases.yaml") if p.is_file()), None)
+    config = [Path(p) for p in args.config] if args.config else default
+    if args.config:
+        missing = [str(p) for p in config if not p.is_file()]
+        if missing:
+            print(f"error: {', '.join(missing)}: config file not found", file=sys.stderr)
+            return 1
     logs = Path(args.logs) if args.logs else results.resolve().parent / "logs"
     try:
         status = collect(results, config, logs)
