@@ -26,7 +26,12 @@ import numpy as np  # noqa: E402
 
 from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import solve_stokes  # noqa: E402
-from flowup.flow.cutcell import APERTURE_MIN, PHI_MIN, SAMPLES, cut_cells  # noqa: E402
+from flowup.flow.cutcell import (  # noqa: E402
+    APERTURE_MIN,
+    PHI_MIN,
+    SAMPLES,
+    boundary_options,
+)
 from flowup.flow.memory import PeakRSS  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
@@ -75,19 +80,18 @@ def main(argv: list[str] | None = None) -> int:
         corner[axis] -= dom.pad_cells * h[axis]
         cost = {}
         for boundary in args.boundaries:
-            surface = cut = None
-            fluid = dom.fluid
+            surface = None
             base = PeakRSS()._rss() / 2**20
             t0, c0 = time.perf_counter(), time.process_time()
             if boundary != "staircase":
                 surface = domain_surface(snap.positions, snap.radii, corner, h,
                                          dom.fluid.shape, axis=axis,
                                          pad_cells=dom.pad_cells)
-            if boundary == "cutcell":
-                cut = cut_cells(surface, samples=args.samples, phi_min=args.phi_min,
-                                aperture_min=args.aperture_min)
-                fluid = cut.fluid
-            res = solve_stokes(fluid, axis, voxel_size=h, surface=surface, cut=cut)
+            cut_options = ({"samples": args.samples, "phi_min": args.phi_min,
+                            "aperture_min": args.aperture_min}
+                           if boundary == "cutcell" else {})
+            fluid, opts = boundary_options(boundary, dom.fluid, surface, **cut_options)
+            res = solve_stokes(fluid, axis, voxel_size=h, **opts)
             secs, cpu = time.perf_counter() - t0, time.process_time() - c0
             if not res.converged:
                 raise RuntimeError(f"N = {n} {boundary}: not converged ({res.residual:.2e})")
@@ -100,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{n:4d} {d_mean / h0:6.2f} {boundary:>9} {k:18.6e} {k / prev - 1:+8.4f} "
                   f"{res.iterations:4d} {secs:7.1f} {cpu:7.1f} {res.peak_memory_mb:8.0f} "
                   f"{res.peak_memory_mb - base:7.0f}", flush=True)
-            del res, up, surface, cut
+            del res, up, surface, opts
         if "staircase" in cost:
             for b in cost:
                 if b != "staircase":

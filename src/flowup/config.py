@@ -578,11 +578,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
 
 def load_configs(paths: list[str | Path]) -> dict[str, Any]:
     """Config files layered like ``snakemake --configfile A B``: each later file's keys
-    merge into the earlier ones (mappings recursively, anything else replaced).
-
-    >>> merge_config({"cases": {"A": {"dem": {"seed": 1}}}}, {"cases": {"A": {"pore": {}}}})
-    {'cases': {'A': {'dem': {'seed': 1}, 'pore': {}}}}
-    """
+    merge into the earlier ones (:func:`merge_config`)."""
     if not paths:
         raise ConfigError("no config file given")
     out: dict[str, Any] = {}
@@ -592,7 +588,12 @@ def load_configs(paths: list[str | Path]) -> dict[str, Any]:
 
 
 def merge_config(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
-    """``base`` with ``over`` merged in (Snakemake's rule for config files); new dict."""
+    """``base`` with ``over`` merged in (Snakemake's rule for config files: mappings
+    recursively, anything else replaced); a new dict.
+
+    >>> merge_config({"cases": {"A": {"dem": {"seed": 1}}}}, {"cases": {"A": {"pore": {}}}})
+    {'cases': {'A': {'dem': {'seed': 1}, 'pore': {}}}}
+    """
     out = copy.deepcopy(base)
     for key, value in over.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):

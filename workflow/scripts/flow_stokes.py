@@ -14,7 +14,7 @@ import logging
 
 from flowup.dem.snapshot import read_snapshot
 from flowup.flow import solve_stokes
-from flowup.flow.cutcell import cut_cells
+from flowup.flow.cutcell import boundary_options
 from flowup.flow.io import write_stokes, write_stokes_summary
 from flowup.flow.subvoxel import domain_surface
 from flowup.flow.summary import summarize
@@ -26,19 +26,18 @@ sm = snakemake  # noqa: F821 (injected by Snakemake)
 log = script_log(sm)
 cfg = dict(sm.params.flow)
 dom = read_fluid(sm.input.fluid)
-surface = cut = None
-fluid = dom.fluid
-if cfg["boundary"] in ("subvoxel", "cutcell"):
+surface = None
+if cfg["boundary"] != "staircase":
     snap = read_snapshot(sm.input.snapshot)
     surface = domain_surface(snap.positions, snap.radii, dom.origin, dom.voxel_size,
                              dom.fluid.shape, axis=dom.axis, pad_cells=dom.pad_cells)
     log.info("%s boundary: %d spheres of %s", cfg["boundary"], snap.radii.size,
              sm.input.snapshot)
-if cfg["boundary"] == "cutcell":
-    cut = cut_cells(surface)
-    fluid = cut.fluid
+fluid, boundary_opts = boundary_options(cfg["boundary"], dom.fluid, surface)
+if "cut" in boundary_opts:
     log.info("cut cells: fluid fraction %.6f (sampled), %d pressure cells (rule I: %d)",
-             float(cut.volume.mean()), int(fluid.sum()), int(dom.fluid.sum()))
+             float(boundary_opts["cut"].volume.mean()), int(fluid.sum()),
+             int(dom.fluid.sum()))
 # fail-early threshold of the solver (its own estimate); resources.mem_mb is only the
 # scheduler's reservation, from a cruder model
 mem_limit = int(cfg["mem_limit_mb"])
@@ -48,8 +47,7 @@ log.info("%s: domain %s, axis %s, voxel_size %s m, porosity (connected) %.6f, "
 result = solve_stokes(
     fluid, dom.axis, voxel_size=dom.voxel_size, viscosity=cfg["viscosity"],
     inflow_velocity=cfg["inflow_velocity"], tol=cfg["tolerance"],
-    mem_limit_mb=mem_limit, log=log.info, surface=surface, cut=cut,
-    wall_treatment=cfg["wall"],
+    mem_limit_mb=mem_limit, log=log.info, wall_treatment=cfg["wall"], **boundary_opts,
 )
 level = logging.INFO if result.converged else logging.WARNING
 log.log(level, "converged=%s residual=%.3e iterations=%d in %.1f s (%s, %d unknowns)",

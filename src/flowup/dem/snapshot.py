@@ -62,11 +62,17 @@ class Snapshot:
 
     @property
     def box_lo(self) -> np.ndarray:
-        return np.asarray(self.wall_positions)[0::2].copy()
+        return wall_box(self.wall_positions)[0]
 
     @property
     def box_hi(self) -> np.ndarray:
-        return np.asarray(self.wall_positions)[1::2].copy()
+        return wall_box(self.wall_positions)[1]
+
+
+def wall_box(wall_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(box_lo, box_hi)`` of the six wall positions (xlo, xhi, ylo, yhi, zlo, zhi), m."""
+    w = np.asarray(wall_positions)
+    return w[0::2].copy(), w[1::2].copy()
 
 
 def snapshot_datasets(snap: Snapshot) -> dict[str, tuple[Any, str]]:

@@ -25,7 +25,7 @@ from flowup.dem import deck as dk
 from flowup.dem import liggghts as lg
 from flowup.dem.packing import Packing, generate_packing
 from flowup.dem.removal import nested_removal_sets
-from flowup.dem.snapshot import Snapshot, read_snapshot, write_snapshot
+from flowup.dem.snapshot import Snapshot, read_snapshot, wall_box, write_snapshot
 from flowup.io import provenance, read_artifact, write_artifact, write_atomic
 
 log = logging.getLogger("flowup.dem")
@@ -276,8 +276,7 @@ def _outside(positions: np.ndarray, wall_position: np.ndarray, case: str, level:
     kept), and the pore stage's box excludes them."""
     from flowup.dem.geometry import spheres_outside
 
-    wall_position = np.asarray(wall_position)
-    n = spheres_outside(positions, wall_position[0::2], wall_position[1::2])
+    n = spheres_outside(positions, *wall_box(wall_position))
     if n:
         log.warning("%s level %02d: %d sphere(s) outside the walls (lost through a wall; "
                     "docs/dem.md, 'Spheres outside the walls')", case, level, n)

@@ -162,15 +162,11 @@ def _boundary(fluid: np.ndarray, surfaces: Any, dom: Any, boundary: str
               ) -> tuple[np.ndarray, dict[str, Any]]:
     """Fluid mask and solver options of a boundary: the surface of ``dom`` (subvoxel,
     cutcell), and for cutcell its fractions and pressure mask."""
+    from flowup.flow.cutcell import boundary_options
+
     if surfaces is None:
         return fluid, {}
-    surface = surfaces(dom)
-    if boundary != "cutcell":
-        return fluid, {"surface": surface}
-    from flowup.flow.cutcell import cut_cells
-
-    cut = cut_cells(surface)
-    return cut.fluid, {"surface": surface, "cut": cut}
+    return boundary_options(boundary, fluid, surfaces(dom))
 
 
 def run_periodic(solid: np.ndarray, args: argparse.Namespace, label: str,

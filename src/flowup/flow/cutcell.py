@@ -112,6 +112,29 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
     return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min))
 
 
+def boundary_options(boundary: str, fluid: np.ndarray, surface=None,
+                     **cut_options: float) -> tuple[np.ndarray, dict]:
+    """The solve's fluid mask and solver keywords of a ``flow.boundary``.
+
+    ``staircase`` (or no ``surface``): the rule-I mask, no keywords. ``subvoxel``: the same
+    mask and ``surface=``. ``cutcell``: the cut-cell pressure mask of :func:`cut_cells`
+    (``cut_options``: ``samples``, ``phi_min``, ``aperture_min``) and ``surface=``,
+    ``cut=``. The workflow, ``flowup permeability`` and the benchmarks all go through here.
+
+    >>> mask = np.ones((2, 2, 2), dtype=bool)
+    >>> boundary_options("staircase", mask)[1]
+    {}
+    """
+    if boundary not in ("staircase", "subvoxel", "cutcell"):
+        raise ValueError(f"unknown flow.boundary {boundary!r}")
+    if boundary == "staircase" or surface is None:
+        return fluid, {}
+    if boundary == "subvoxel":
+        return fluid, {"surface": surface}
+    cut = cut_cells(surface, **cut_options)
+    return cut.fluid, {"surface": surface, "cut": cut}
+
+
 def sampled_fraction(
     centres: np.ndarray,
     radii: np.ndarray,

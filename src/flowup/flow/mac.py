@@ -233,9 +233,13 @@ def periodic_labels(mask: np.ndarray) -> tuple[np.ndarray, int]:
     return relabel[lab], int(m)
 
 
-def outlet_connected(fluid: np.ndarray, axis: int) -> np.ndarray:
-    """Fluid cells face-connected to a fluid cell of the outlet layer (last along ``axis``)."""
-    lab, n = ndi.label(fluid)
+def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray:
+    """Fluid cells face-connected to a fluid cell of the outlet layer (last along ``axis``);
+    with cut-cell ``apertures`` (:func:`aperture_labels`) through open faces only."""
+    if apertures is None:
+        lab, n = ndi.label(fluid)
+    else:
+        lab, n = aperture_labels(fluid, apertures, periodic=False)
     if n == 0:
         return np.zeros_like(fluid, dtype=bool)
     out_labels = np.unique(np.take(lab, -1, axis=axis))
@@ -385,27 +389,18 @@ def assemble(
 
     if apertures is not None:
         apertures = tuple(np.asarray(a, dtype=np.float32) for a in apertures)
-        lab_ap, n_ap = aperture_labels(fluid, apertures, periodic)
     if periodic:
         active = fluid.copy()
-    elif apertures is not None:
-        outl = np.unique(np.take(lab_ap, -1, axis=axis))
-        keep = np.zeros(n_ap + 1, dtype=bool)
-        keep[outl[outl > 0]] = True
-        active = keep[lab_ap]
-        if not np.take(active, 0, axis=axis).any():
-            raise ValueError(
-                f"no open path from the inlet to the outlet along axis {axis} "
-                f"(cut-cell fluid cells: {int(fluid.sum())} of {ncell})"
-            )
     else:
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
-        active = outlet_connected(fluid, axis)
+        active = outlet_connected(fluid, axis, apertures)
         if not np.take(active, 0, axis=axis).any():
+            kind = "fluid" if apertures is None else "open"
+            cells = "fluid cells" if apertures is None else "cut-cell fluid cells"
             raise ValueError(
-                f"no fluid path from the inlet to the outlet along axis {axis} "
-                f"(fluid cells: {int(fluid.sum())} of {ncell})"
+                f"no {kind} path from the inlet to the outlet along axis {axis} "
+                f"({cells}: {int(fluid.sum())} of {ncell})"
             )
 
     # pressure numbering (pinned cells removed in periodic mode)
@@ -418,7 +413,7 @@ def assemble(
         if active.all():
             raise ValueError("periodic cell has no solid: the permeability is unbounded")
         if apertures is not None:
-            lab, ncomp = lab_ap, n_ap
+            lab, ncomp = aperture_labels(active, apertures, periodic=True)
         else:
             lab, ncomp = periodic_labels(active)
         if ncomp == 0:
