@@ -143,6 +143,44 @@ def test_periodic_tensor_symmetric():
     assert abs(np.nanmean(r1.pressure)) < 1e-8 * np.nanmax(np.abs(r1.pressure))
 
 
+def test_periodic_closed_pores_left_out_exactly():
+    """A closed pore of a periodic medium is at rest under a body force: leaving it out
+    (mac.crossing_period) changes no velocity, and a cell of closed pores only is an
+    error that says so."""
+    n = 16
+    duct = np.zeros((n, n, n), dtype=bool)
+    duct[:, 4:10, 5:11] = True  # a duct along x, closed on itself by the period
+    pores = duct.copy()
+    pores[3, 13, 2] = pores[9, 1, 13] = True  # single closed cells
+    pores[6:9, 12:14, 12:14] = True  # a closed pore of 12 cells
+    ref = solve_periodic(duct, 0, tol=1e-10)
+    res = solve_periodic(pores, 0, tol=1e-10)
+    assert ref.converged and res.converged
+    np.testing.assert_array_equal(res.fluid, duct)
+    for d in range(3):
+        np.testing.assert_allclose(res.velocity[d], ref.velocity[d], rtol=0, atol=1e-12)
+    closed = np.zeros((n, n, n), dtype=bool)
+    closed[6:9, 6:9, 6:9] = True
+    with pytest.raises(ValueError, match="no fluid path crosses a face"):
+        solve_periodic(closed, 0)
+
+
+def test_periodic_packing_with_closed_pores_converges_first_time():
+    """A periodic Boolean packing at ~2.5 cells per diameter with ~50 closed pores. With
+    the closed pores in the system (single cells: zero rows of the Schur matrix) the
+    first attempt broke down and needed the fallback; without them it converges."""
+    from flowup.flow.subvoxel import sphere_fluid
+
+    rng = np.random.default_rng(0)
+    n = 20
+    fluid = sphere_fluid(rng.uniform(0, n, (900, 3)), rng.uniform(1.0, 1.6, 900),
+                         (n, n, n), periodic=True)
+    assert mac.periodic_labels(fluid)[1] >= 40  # the many closed pores of this test
+    res = solve_periodic(fluid, 0, tol=1e-8)
+    assert res.converged
+    assert len(res.attempts) == 1 and "failed" not in res.attempts[0], res.attempts
+
+
 def test_cell_centred_and_io_roundtrip(tmp_path, packing):
     r = solve_stokes(packing, 0, voxel_size=1e-5, viscosity=1e-3, inflow_velocity=1e-3)
     cc = cell_centred_velocity(*r.velocity)

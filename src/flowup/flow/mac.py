@@ -233,6 +233,38 @@ def periodic_labels(mask: np.ndarray) -> tuple[np.ndarray, int]:
     return relabel[lab], int(m)
 
 
+def crossing_period(fluid: np.ndarray, apertures=None) -> np.ndarray:
+    """Fluid cells of the periodic cell whose component reaches across one of its faces.
+
+    A component that crosses no face of the period is a closed pore of the periodic
+    medium: under a uniform body force its exact solution is rest (``u = 0``, the pressure
+    balances the force), so it carries no unknowns. Leaving such pores out is exact, and
+    it keeps isolated cells (rows without a face, zero in the Schur matrix) out of the
+    solver. With cut-cell ``apertures`` (:func:`aperture_labels`) cells connect through
+    open faces only.
+
+    >>> fluid = np.zeros((4, 4, 4), dtype=bool)
+    >>> fluid[:, 0, 0] = True      # a channel along x, closed on itself by the period
+    >>> fluid[2, 2, 2] = True      # a closed pore
+    >>> int(crossing_period(fluid).sum())
+    4
+    """
+    if apertures is None:
+        lab, n = periodic_labels(fluid)
+    else:
+        lab, n = aperture_labels(fluid, apertures, periodic=True)
+    if n == 0:
+        return np.zeros_like(fluid, dtype=bool)
+    keep = np.zeros(n + 1, dtype=bool)
+    for d in range(3):
+        lo, hi = np.take(lab, 0, axis=d), np.take(lab, -1, axis=d)
+        link = (lo > 0) & (hi > 0)
+        if apertures is not None:
+            link &= np.take(np.asarray(apertures[d]), 0, axis=d) > 0
+        keep[lo[link]] = True
+    return keep[lab]
+
+
 def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray:
     """Fluid cells face-connected to a fluid cell of the outlet layer (last along ``axis``);
     with cut-cell ``apertures`` (:func:`aperture_labels`) through open faces only."""
@@ -390,7 +422,15 @@ def assemble(
     if apertures is not None:
         apertures = tuple(np.asarray(a, dtype=np.float32) for a in apertures)
     if periodic:
-        active = fluid.copy()
+        if fluid.all():
+            raise ValueError("periodic cell has no solid: the permeability is unbounded")
+        if not fluid.any():
+            raise ValueError("periodic cell has no fluid")
+        active = crossing_period(fluid, apertures)
+        if not active.any():
+            raise ValueError(
+                "periodic cell: no fluid path crosses a face of the cell (only closed "
+                f"pores, {int(fluid.sum())} fluid cells of {ncell}): K = 0")
     else:
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
@@ -410,8 +450,6 @@ def assemble(
     aidx[active_cells] = np.arange(active_cells.size, dtype=ix)
     component = np.zeros(active_cells.size, dtype=ix)
     if periodic:
-        if active.all():
-            raise ValueError("periodic cell has no solid: the permeability is unbounded")
         if apertures is not None:
             lab, ncomp = aperture_labels(active, apertures, periodic=True)
         else:
