@@ -145,7 +145,7 @@ def test_periodic_tensor_symmetric():
 
 def test_periodic_closed_pores_left_out_exactly():
     """A closed pore of a periodic medium is at rest under a body force: leaving it out
-    (mac.crossing_period) changes no velocity, and a cell of closed pores only is an
+    (mac.wrapping) changes no velocity, and a cell of closed pores only is an
     error that says so."""
     n = 16
     duct = np.zeros((n, n, n), dtype=bool)
@@ -153,6 +153,8 @@ def test_periodic_closed_pores_left_out_exactly():
     pores = duct.copy()
     pores[3, 13, 2] = pores[9, 1, 13] = True  # single closed cells
     pores[6:9, 12:14, 12:14] = True  # a closed pore of 12 cells
+    pores[0, 13, 8] = pores[-1, 13, 8] = True  # a closed pore across the x face
+    pores[10, 0:2, 13] = pores[10, -1, 13] = True  # and one across the y face
     ref = solve_periodic(duct, 0, tol=1e-10)
     res = solve_periodic(pores, 0, tol=1e-10)
     assert ref.converged and res.converged
@@ -161,7 +163,7 @@ def test_periodic_closed_pores_left_out_exactly():
         np.testing.assert_allclose(res.velocity[d], ref.velocity[d], rtol=0, atol=1e-12)
     closed = np.zeros((n, n, n), dtype=bool)
     closed[6:9, 6:9, 6:9] = True
-    with pytest.raises(ValueError, match="no fluid path crosses a face"):
+    with pytest.raises(ValueError, match="no fluid path wraps around"):
         solve_periodic(closed, 0)
 
 

@@ -233,36 +233,78 @@ def periodic_labels(mask: np.ndarray) -> tuple[np.ndarray, int]:
     return relabel[lab], int(m)
 
 
-def crossing_period(fluid: np.ndarray, apertures=None) -> np.ndarray:
-    """Fluid cells of the periodic cell whose component reaches across one of its faces.
+def wrapping(fluid: np.ndarray, apertures=None) -> np.ndarray:
+    """Fluid cells of the periodic cell whose component wraps around the period.
 
-    A component that crosses no face of the period is a closed pore of the periodic
-    medium: under a uniform body force its exact solution is rest (``u = 0``, the pressure
-    balances the force), so it carries no unknowns. Leaving such pores out is exact, and
-    it keeps isolated cells (rows without a face, zero in the Schur matrix) out of the
-    solver. With cut-cell ``apertures`` (:func:`aperture_labels`) cells connect through
-    open faces only.
+    A component of the periodic medium that does not wrap around (along any axis) is a
+    closed pore, bounded in the periodic continuation: under a uniform body force its
+    exact solution is rest (``u = 0``, the pressure balances the force), so it carries
+    no unknowns. Leaving such pores out is exact, and keeps the small ones (an isolated
+    cell: a zero row of the Schur matrix; a few cells across a face of the cell: a
+    singular block that AMG coarsens to a zero diagonal) out of the solver. With cut-cell
+    ``apertures`` (:func:`aperture_labels`) cells connect through open faces only.
+
+    The pieces of the fluid inside the cell (components without the periodic links) are
+    joined across the cell faces with the shift of the crossing (+-1 period along that
+    axis); a component wraps iff two chains between two of its pieces differ in shift.
 
     >>> fluid = np.zeros((4, 4, 4), dtype=bool)
     >>> fluid[:, 0, 0] = True      # a channel along x, closed on itself by the period
-    >>> fluid[2, 2, 2] = True      # a closed pore
-    >>> int(crossing_period(fluid).sum())
+    >>> fluid[0, 2, 2] = fluid[3, 2, 2] = True  # a closed pore across the x face
+    >>> int(wrapping(fluid).sum())
     4
     """
+    fluid = np.asarray(fluid, dtype=bool)
     if apertures is None:
-        lab, n = periodic_labels(fluid)
+        lab, n = ndi.label(fluid)
     else:
-        lab, n = aperture_labels(fluid, apertures, periodic=True)
+        # non-periodic pieces: the face-0 apertures are the periodic links, used below
+        ext = [np.concatenate([np.asarray(a), np.take(np.asarray(a), [0], axis=d) * 0],
+                              axis=d) for d, a in enumerate(apertures)]
+        lab, n = aperture_labels(fluid, ext, periodic=False)
     if n == 0:
         return np.zeros_like(fluid, dtype=bool)
-    keep = np.zeros(n + 1, dtype=bool)
+    # links across the faces: piece at index n_d - 1 -> piece at index 0, shift +e_d
+    src, dst, shift = [], [], []
     for d in range(3):
-        lo, hi = np.take(lab, 0, axis=d), np.take(lab, -1, axis=d)
+        hi, lo = np.take(lab, -1, axis=d), np.take(lab, 0, axis=d)
         link = (lo > 0) & (hi > 0)
         if apertures is not None:
             link &= np.take(np.asarray(apertures[d]), 0, axis=d) > 0
-        keep[lo[link]] = True
-    return keep[lab]
+        pairs = np.unique(np.stack([hi[link], lo[link]], axis=1), axis=0)
+        src.append(pairs[:, 0])
+        dst.append(pairs[:, 1])
+        step = np.zeros((pairs.shape[0], 3), dtype=np.int64)
+        step[:, d] = 1
+        shift.append(step)
+    src, dst, shift = np.concatenate(src), np.concatenate(dst), np.concatenate(shift)
+    # breadth-first offsets of the pieces; a link that disagrees closes a wrapping loop
+    nbrs: dict[int, list[tuple[int, np.ndarray]]] = {}
+    for a, b, sft in zip(src.tolist(), dst.tolist(), shift, strict=True):
+        nbrs.setdefault(a, []).append((b, sft))
+        nbrs.setdefault(b, []).append((a, -sft))
+    offset = np.zeros((n + 1, 3), dtype=np.int64)
+    seen = np.zeros(n + 1, dtype=bool)
+    wraps = np.zeros(n + 1, dtype=bool)
+    for start in nbrs:
+        if seen[start]:
+            continue
+        seen[start] = True
+        members, queue, loop = [start], [start], False
+        while queue:
+            a = queue.pop()
+            for b, sft in nbrs[a]:
+                if not seen[b]:
+                    seen[b] = True
+                    offset[b] = offset[a] + sft
+                    members.append(b)
+                    queue.append(b)
+                elif np.any(offset[b] != offset[a] + sft):
+                    loop = True
+        if loop:
+            wraps[members] = True
+    wraps[0] = False
+    return wraps[lab]
 
 
 def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray:
@@ -426,10 +468,10 @@ def assemble(
             raise ValueError("periodic cell has no solid: the permeability is unbounded")
         if not fluid.any():
             raise ValueError("periodic cell has no fluid")
-        active = crossing_period(fluid, apertures)
+        active = wrapping(fluid, apertures)
         if not active.any():
             raise ValueError(
-                "periodic cell: no fluid path crosses a face of the cell (only closed "
+                "periodic cell: no fluid path wraps around the cell (only closed "
                 f"pores, {int(fluid.sum())} fluid cells of {ncell}): K = 0")
     else:
         if axis not in (0, 1, 2):
