@@ -601,9 +601,12 @@ def solve_periodic(
     """Stokes flow in a 3-periodic cell driven by a uniform body force along ``axis``.
 
     Solves ``-mu Lap u + grad p = f e_axis``, ``div u = 0`` in the fluid, all three
-    directions periodic (the cell is the whole array), no-slip on solid cells. The
-    pressure null space is removed by fixing one cell per connected fluid component and
-    the returned pressure has zero mean per component. The superficial mean velocity
+    directions periodic (the cell is the whole array), no-slip on solid cells. Fluid
+    components that do not wrap around the cell are closed pores, at rest under the body
+    force: they carry no unknowns (zero velocity, NaN pressure, left out of
+    ``StokesResult.fluid``; :func:`flowup.flow.mac.wrapping`). The pressure null space is
+    removed by fixing one cell per remaining component and the returned pressure has zero
+    mean per component. The superficial mean velocity
     ``<u_i> = K_{i,axis} f`` (average over the whole cell, zero in solid) gives a column
     of the conductivity tensor ``K = kappa / mu`` [m^2/(Pa s)].
 

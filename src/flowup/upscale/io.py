@@ -11,8 +11,11 @@ Datasets (units in brackets)
     step; the same for every axis); ``porosity_rule_I`` [1]: porosity of the whole rule-I
     grid (before trimming); ``porosity_connected`` (3,) [1]: porosity of the sample
     after the connectivity step, per flow axis; ``porosity_inset`` (3,) [1]: fluid fraction
-    of the inset box per solve; ``solved``, ``converged`` (3,) [bool]; ``residual``,
-    ``iterations``, ``seconds`` (3,); ``velocity_mean`` (3, 3) [m/s] (``[j, i] = v_j^(i)``);
+    of the inset box per solve (``flow.boundary: cutcell``: the fraction of its cells that
+    carry a pressure, fluid volume fraction >= ``phi_min``, about 0.50 against the rule-I
+    0.36 at 200^3 on case A; K does not use it); ``solved``, ``converged`` (3,) [bool];
+    ``residual``, ``iterations``, ``seconds`` (3,); ``velocity_mean`` (3, 3) [m/s]
+    (``[j, i] = v_j^(i)``);
     ``pressure_gradient`` (3, 3) [Pa/m] (``[m, i]``); ``centroid_distance`` (3,) [m];
     ``porosity_domain`` (3,) [1]: fluid fraction of each solve's whole padded domain (the
     ``phi`` of ``upscale.formula: hybge-flow3d``; NaN for eq19); ``voxel_size`` (3,) [m]:
