@@ -177,3 +177,24 @@ def test_periodic_labels_wrap():
     m[2, 2, 2] = True
     lab, n = mac.periodic_labels(m)
     assert n == 2 and lab[0, 1, 1] == lab[5, 1, 1] != lab[2, 2, 2]
+
+
+def test_wrapping_components_through_open_faces():
+    """mac.wrapping keeps a component only if it wraps around the periodic cell: a ring
+    closed by the period wraps; one closed face on the ring (cut-cell aperture 0) or a
+    pore that only straddles a face of the cell does not."""
+    n = 6
+    fluid = np.zeros((n, n, n), dtype=bool)
+    fluid[:, 1, 1] = True  # a ring along x, closed on itself by the period
+    fluid[0, 4, 4] = fluid[-1, 4, 4] = True  # a two-cell pore across the x face
+    ring = np.zeros_like(fluid)
+    ring[:, 1, 1] = True
+    np.testing.assert_array_equal(mac.wrapping(fluid), ring)
+    open_faces = [np.ones((n, n, n), dtype=np.float32) for _ in range(3)]
+    assert int(mac.wrapping(fluid, open_faces).sum()) == n
+    cut = [a.copy() for a in open_faces]
+    cut[0][3, 1, 1] = 0.0  # the face between cells 2 and 3 of the ring is closed
+    assert not mac.wrapping(fluid, cut).any()
+    seam = [a.copy() for a in open_faces]
+    seam[0][0, 1, 1] = 0.0  # the ring's crossing of the x face is closed
+    assert not mac.wrapping(fluid, seam).any()
