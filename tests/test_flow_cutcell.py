@@ -192,3 +192,27 @@ def test_bcc_array_cutcell_self_convergence(c):
     assert abs(ref / bcc_kappa(48, c, "subvoxel") - 1) < 0.01
     e16, e24 = (abs(bcc_kappa_cut(n, c) / ref - 1) for n in (16, 24))
     assert e16 < 0.025 and e24 < 0.6 * e16
+
+
+@pytest.mark.slow
+def test_simple_cubic_cutcell_any_placement_16_cells():
+    """The sphere moved off the grid node by sub-voxel shifts (the reference K does not
+    depend on where it sits): at 16 cells per period cutcell is within 3 % of Zick &
+    Homsy for every c and each of 8 shifts (measured at most 2.7 %, docs/flow.md; here
+    the three densest arrays, where subvoxel reaches 4.0 % and staircase 8.9 %, and 4
+    shifts, to keep the test short)."""
+    # the first shifts of benchmarks/study_periodic_order.py (a 3D Kronecker sequence)
+    shifts = np.mod(np.arange(4)[:, None] / 1.2207440846 ** np.arange(1, 4), 1.0)
+    n = 16
+    worst = 0.0
+    for c in (0.216, 0.343, 0.45):
+        a = (3 * c / (4 * np.pi)) ** (1 / 3) * n
+        for shift in shifts:
+            surf = SphereSurface(np.array([[n / 2, n / 2, n / 2]]) + shift, [a], (n, n, n),
+                                 periodic=True)
+            cut = cut_cells(surf)
+            r = solve_periodic(cut.fluid, 0, surface=surf, cut=cut)
+            assert r.converged
+            k = r.velocity[0][:n].sum() / n**3
+            worst = max(worst, abs(k / (n**3 / (6 * np.pi * a * ZICK_HOMSY_SC[c])) - 1))
+    assert worst < 0.03
