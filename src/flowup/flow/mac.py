@@ -243,10 +243,7 @@ def wrapping(fluid: np.ndarray, apertures=None) -> np.ndarray:
     cell: a zero row of the Schur matrix; a few cells across a face of the cell: a
     singular block that AMG coarsens to a zero diagonal) out of the solver. With cut-cell
     ``apertures`` (:func:`aperture_labels`) cells connect through open faces only.
-
-    The pieces of the fluid inside the cell (components without the periodic links) are
-    joined across the cell faces with the shift of the crossing (+-1 period along that
-    axis); a component wraps iff two chains between two of its pieces differ in shift.
+    :func:`wrapping_components` labels them.
 
     >>> fluid = np.zeros((4, 4, 4), dtype=bool)
     >>> fluid[:, 0, 0] = True      # a channel along x, closed on itself by the period
@@ -254,38 +251,38 @@ def wrapping(fluid: np.ndarray, apertures=None) -> np.ndarray:
     >>> int(wrapping(fluid).sum())
     4
     """
+    return wrapping_components(fluid, apertures)[0] > 0
+
+
+def wrapping_components(fluid: np.ndarray, apertures=None) -> tuple[np.ndarray, int]:
+    """Periodic components of ``fluid`` that wrap around the cell: labels 1..m, 0 elsewhere
+    (closed pores included), and m.
+
+    The pieces of the fluid inside the cell (components without the periodic links) are
+    joined across the cell faces with the shift of the crossing (+-1 period along that
+    axis); a component wraps iff two chains between two of its pieces differ in shift.
+    ``apertures``: as in :func:`wrapping`.
+    """
     fluid = np.asarray(fluid, dtype=bool)
-    if apertures is None:
-        lab, n = ndi.label(fluid)
-    else:
-        # non-periodic pieces: the face-0 apertures are the periodic links, used below
-        ext = [np.concatenate([np.asarray(a), np.take(np.asarray(a), [0], axis=d) * 0],
-                              axis=d) for d, a in enumerate(apertures)]
-        lab, n = aperture_labels(fluid, ext, periodic=False)
-    if n == 0:
-        return np.zeros_like(fluid, dtype=bool)
+    # the pieces inside the cell; the face-0 apertures are the periodic links, used below
+    lab, n = ndi.label(fluid) if apertures is None else aperture_labels(fluid, apertures)
     # links across the faces: piece at index n_d - 1 -> piece at index 0, shift +e_d
-    src, dst, shift = [], [], []
+    nbrs: dict[int, list[tuple[int, np.ndarray]]] = {}
     for d in range(3):
         hi, lo = np.take(lab, -1, axis=d), np.take(lab, 0, axis=d)
         link = (lo > 0) & (hi > 0)
         if apertures is not None:
             link &= np.take(np.asarray(apertures[d]), 0, axis=d) > 0
-        pairs = np.unique(np.stack([hi[link], lo[link]], axis=1), axis=0)
-        src.append(pairs[:, 0])
-        dst.append(pairs[:, 1])
-        step = np.zeros((pairs.shape[0], 3), dtype=np.int64)
-        step[:, d] = 1
-        shift.append(step)
-    src, dst, shift = np.concatenate(src), np.concatenate(dst), np.concatenate(shift)
+        step = np.zeros(3, dtype=np.int64)
+        step[d] = 1
+        for a, b in np.unique(np.stack([hi[link], lo[link]], axis=1), axis=0).tolist():
+            nbrs.setdefault(a, []).append((b, step))
+            nbrs.setdefault(b, []).append((a, -step))
     # breadth-first offsets of the pieces; a link that disagrees closes a wrapping loop
-    nbrs: dict[int, list[tuple[int, np.ndarray]]] = {}
-    for a, b, sft in zip(src.tolist(), dst.tolist(), shift, strict=True):
-        nbrs.setdefault(a, []).append((b, sft))
-        nbrs.setdefault(b, []).append((a, -sft))
     offset = np.zeros((n + 1, 3), dtype=np.int64)
     seen = np.zeros(n + 1, dtype=bool)
-    wraps = np.zeros(n + 1, dtype=bool)
+    group = np.zeros(n + 1, dtype=np.int64)
+    m = 0
     for start in nbrs:
         if seen[start]:
             continue
@@ -302,9 +299,9 @@ def wrapping(fluid: np.ndarray, apertures=None) -> np.ndarray:
                 elif np.any(offset[b] != offset[a] + sft):
                     loop = True
         if loop:
-            wraps[members] = True
-    wraps[0] = False
-    return wraps[lab]
+            m += 1
+            group[members] = m
+    return group[lab], m
 
 
 def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray:
@@ -313,7 +310,7 @@ def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray
     if apertures is None:
         lab, n = ndi.label(fluid)
     else:
-        lab, n = aperture_labels(fluid, apertures, periodic=False)
+        lab, n = aperture_labels(fluid, apertures)
     if n == 0:
         return np.zeros_like(fluid, dtype=bool)
     out_labels = np.unique(np.take(lab, -1, axis=axis))
@@ -323,28 +320,24 @@ def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray
     return keep[lab]
 
 
-def aperture_labels(mask: np.ndarray, apertures, periodic: bool) -> tuple[np.ndarray, int]:
-    """Components of ``mask`` connected through faces of positive aperture.
+def aperture_labels(mask: np.ndarray, apertures) -> tuple[np.ndarray, int]:
+    """Components of ``mask`` connected through interior faces of positive aperture.
 
-    ``apertures[d]`` has the face-node shape of component ``d`` (``n_d`` faces along ``d``
-    when periodic, face ``m`` between cells ``m-1`` (wrapped) and ``m``; else ``n_d + 1``,
-    the domain-boundary faces connecting nothing). Labels 1..n, 0 off ``mask``.
+    ``apertures[d]`` holds the faces of component ``d``, face ``m`` between cells ``m-1``
+    and ``m`` along ``d``; only the interior faces ``m = 1 .. n_d - 1`` are read, so both
+    the inflow layout (``n_d + 1`` faces) and the periodic one (``n_d``, face 0 the
+    periodic link: :func:`wrapping_components` joins across it) fit. Labels 1..n, 0 off
+    ``mask``.
     """
     shape = mask.shape
     ncell = mask.size
     lin = np.arange(ncell, dtype=np.int64).reshape(shape)
     rows, cols = [], []
     for d in range(3):
-        ap = np.asarray(apertures[d])
-        if periodic:
-            lo = np.roll(lin, 1, axis=d)
-            hi = lin
-            open_ = ap > 0
-        else:
-            nd = shape[d]
-            lo = _take(lin, d, 0, nd - 1)
-            hi = _take(lin, d, 1, nd)
-            open_ = _take(ap, d, 1, nd) > 0
+        nd = shape[d]
+        lo = _take(lin, d, 0, nd - 1)
+        hi = _take(lin, d, 1, nd)
+        open_ = _take(np.asarray(apertures[d]), d, 1, nd) > 0
         ok = open_ & mask.reshape(-1)[lo] & mask.reshape(-1)[hi]
         rows.append(lo[ok])
         cols.append(hi[ok])
@@ -468,8 +461,9 @@ def assemble(
             raise ValueError("periodic cell has no solid: the permeability is unbounded")
         if not fluid.any():
             raise ValueError("periodic cell has no fluid")
-        active = wrapping(fluid, apertures)
-        if not active.any():
+        lab, ncomp = wrapping_components(fluid, apertures)
+        active = lab > 0
+        if ncomp == 0:
             raise ValueError(
                 "periodic cell: no fluid path wraps around the cell (only closed "
                 f"pores, {int(fluid.sum())} fluid cells of {ncell}): K = 0")
@@ -492,13 +486,7 @@ def assemble(
     aidx[active_cells] = np.arange(active_cells.size, dtype=ix)
     component = np.zeros(active_cells.size, dtype=ix)
     if periodic:
-        if apertures is not None:
-            lab, ncomp = aperture_labels(active, apertures, periodic=True)
-        else:
-            lab, ncomp = periodic_labels(active)
-        if ncomp == 0:
-            raise ValueError("periodic cell has no fluid")
-        flat_lab = lab.ravel()
+        flat_lab = lab.ravel()  # the wrapping components, labelled above
         order = np.flatnonzero(flat_lab)
         _, first = np.unique(flat_lab[order], return_index=True)
         pinned = order[first].astype(ix)
