@@ -38,7 +38,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 from flowup.dem.snapshot import read_snapshot  # noqa: E402
-from flowup.flow import solve_periodic  # noqa: E402
+from flowup.flow import conductivity_column, solve_periodic  # noqa: E402
 from flowup.flow.cutcell import boundary_options  # noqa: E402
 from flowup.flow.subvoxel import domain_surface, sphere_fluid  # noqa: E402
 from flowup.upscale.richardson import observed_order  # noqa: E402
@@ -113,8 +113,7 @@ def main(argv: list[str] | None = None) -> int:
                 if not res.converged:
                     raise RuntimeError(f"N = {n} {boundary} shift {shift}: not converged "
                                        f"({res.residual:.2e})")
-                u = np.take(np.asarray(res.velocity[axis]), np.arange(n), axis=axis)
-                ks.append(float(u.sum()) / fluid.size / res.driving)
+                ks.append(float(conductivity_column(res)[axis]))
                 its.append(res.iterations)
                 mb = max(mb, res.peak_memory_mb)
                 del res, surface, opts, mask

@@ -4,8 +4,9 @@ Public API
 ----------
 :func:`solve_stokes`
     Inflow-driven solve along one axis (paper eq. 16), traction-free outlet.
-:func:`solve_periodic`, :func:`permeability_periodic`
-    Periodic homogenisation cell with a unit body force; full conductivity tensor.
+:func:`solve_periodic`, :func:`permeability_periodic`, :func:`conductivity_column`
+    Periodic homogenisation cell with a unit body force; full conductivity tensor; the
+    column of one periodic solve.
 :func:`cell_centred_velocity`
     Cell-centre velocity for viewing.
 :func:`estimate_memory_bytes`, :func:`count_unknowns`
@@ -21,6 +22,7 @@ from flowup.flow.solver import (
     StokesMemoryError,
     StokesResult,
     cell_centred_velocity,
+    conductivity_column,
     count_unknowns,
     estimate_memory_bytes,
     permeability_periodic,
@@ -34,6 +36,7 @@ __all__ = [
     "StokesMemoryError",
     "StokesResult",
     "cell_centred_velocity",
+    "conductivity_column",
     "count_unknowns",
     "estimate_memory_bytes",
     "permeability_periodic",

@@ -171,7 +171,7 @@ def _boundary(fluid: np.ndarray, surfaces: Any, dom: Any, boundary: str
 
 def run_periodic(solid: np.ndarray, args: argparse.Namespace, label: str,
                  log: Any, surfaces: Any = None) -> dict[str, Any]:
-    from flowup.flow import permeability_periodic, solve_periodic
+    from flowup.flow import conductivity_column, permeability_periodic, solve_periodic
 
     fluid = ~solid
     if not fluid.any():
@@ -191,9 +191,7 @@ def run_periodic(solid: np.ndarray, args: argparse.Namespace, label: str,
         j = AXIS_NAMES.index(args.axis)
         res = solve_periodic(fluid, j, **opts)
         K = np.full((3, 3), np.nan)
-        for i in range(3):
-            faces = np.take(np.asarray(res.velocity[i]), np.arange(fluid.shape[i]), axis=i)
-            K[i, j] = faces.sum() / fluid.size / res.driving
+        K[:, j] = conductivity_column(res)
         per_axis[args.axis] = _solve_info(res)
         diag = np.full(3, np.nan)
         diag[j] = K[j, j]

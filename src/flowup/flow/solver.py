@@ -626,6 +626,18 @@ def solve_periodic(
                             time.perf_counter() - t0, rss.mb, t_asm)
 
 
+def conductivity_column(result: StokesResult) -> np.ndarray:
+    """Column ``axis`` of the conductivity tensor from one periodic solve: ``K[i, axis] =
+    <u_i> / f``, the superficial mean velocity over the whole cell per unit body force
+    [m^2/(Pa s)]."""
+    if not result.periodic:
+        raise ValueError("conductivity_column needs a periodic solve (solve_periodic)")
+    shape = result.pressure.shape
+    ncell = result.pressure.size
+    return np.array([np.take(result.velocity[i], np.arange(shape[i]), axis=i).sum()
+                     for i in range(3)]) / ncell / result.driving
+
+
 def permeability_periodic(
     fluid: np.ndarray,
     voxel_size: float | tuple[float, float, float] = 1.0,
@@ -684,12 +696,7 @@ def permeability_periodic(
                                     pc=pc)
         results.append(_periodic_result(system, out, j, voxel_size, viscosity, 1.0,
                                         time.perf_counter() - t0, rss.mb))
-    K = np.zeros((3, 3))
-    ncell = f.size
-    for j, res in enumerate(results):
-        for i in range(3):
-            u = res.velocity[i]
-            K[i, j] = np.take(u, np.arange(f.shape[i]), axis=i).sum() / ncell / res.driving
+    K = np.column_stack([conductivity_column(res) for res in results])
     return K, tuple(results)  # type: ignore[return-value]
 
 
