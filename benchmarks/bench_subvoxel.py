@@ -36,7 +36,7 @@ from flowup.flow.memory import PeakRSS  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
 from flowup.upscale import SolveFields, upscale  # noqa: E402
-from flowup.upscale.richardson import observed_order  # noqa: E402
+from flowup.upscale.richardson import convergence_trend, observed_order  # noqa: E402
 
 AXES = {"x": 0, "y": 1, "z": 2}
 BOUNDARIES = ("staircase", "subvoxel", "cutcell")
@@ -120,10 +120,7 @@ def main(argv: list[str] | None = None) -> int:
                     continue
                 (hc, kc), (hm, km), (hf, kf) = rows[i : i + 3]
                 p = observed_order(kc, km, kf, hc / hm, hm / hf)
-                # Celik's p is only an order for monotone, shrinking differences
-                e1, e2 = km - kc, kf - km
-                kind = ("oscillating" if e1 * e2 < 0 else
-                        "differences grow" if abs(e2) > abs(e1) else "monotone")
+                kind = convergence_trend(kc, km, kf)
                 parts.append(f"{b} p = {p:.3f} [{kind}] (K change {sizes[i]} -> "
                              f"{sizes[i + 2]}: {kf / kc - 1:+.4f})")
             print(" ".join(parts))

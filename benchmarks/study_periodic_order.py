@@ -41,7 +41,7 @@ from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import conductivity_column, solve_periodic  # noqa: E402
 from flowup.flow.cutcell import boundary_options  # noqa: E402
 from flowup.flow.subvoxel import domain_surface, sphere_fluid  # noqa: E402
-from flowup.upscale.richardson import observed_order  # noqa: E402
+from flowup.upscale.richardson import convergence_trend, observed_order  # noqa: E402
 
 AXES = {"x": 0, "y": 1, "z": 2}
 BOUNDARIES = ("staircase", "subvoxel", "cutcell")
@@ -138,9 +138,7 @@ def main(argv: list[str] | None = None) -> int:
             for b, rows in means.items():
                 (hc, kc), (hm, km), (hf, kf) = rows[i : i + 3]
                 p = observed_order(kc, km, kf, hc / hm, hm / hf)
-                e1, e2 = km - kc, kf - km
-                kind = ("oscillating" if e1 * e2 < 0 else
-                        "differences grow" if abs(e2) > abs(e1) else "monotone")
+                kind = convergence_trend(kc, km, kf)
                 parts.append(f"{b} p = {p:.2f} [{kind}]")
             print(" ".join(parts))
     if "staircase" in args.boundaries:

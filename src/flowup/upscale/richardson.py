@@ -114,6 +114,20 @@ def richardson(coarse: np.ndarray, fine: np.ndarray, ratio: float, order: float,
     return RichardsonEstimate(c, f, ext, err, rel, gci, r, p, float(safety))
 
 
+def convergence_trend(coarse: float, medium: float, fine: float) -> str:
+    """How three solutions at ``h_c > h_m > h_f`` approach each other: ``"oscillating"``
+    (the differences change sign), ``"differences grow"`` or ``"monotone"`` (shrinking
+    differences of one sign: only then is :func:`observed_order` an order).
+
+    >>> convergence_trend(1.0, 1.5, 1.6), convergence_trend(1.0, 1.5, 1.4)
+    ('monotone', 'oscillating')
+    """
+    e_cm, e_mf = float(medium) - float(coarse), float(fine) - float(medium)
+    if e_cm * e_mf < 0:
+        return "oscillating"
+    return "differences grow" if abs(e_mf) > abs(e_cm) else "monotone"
+
+
 def observed_order(coarse: float, medium: float, fine: float, ratio_cm: float,
                    ratio_mf: float, max_iter: int = 200, tol: float = 1e-12) -> float:
     """Observed order ``p`` from three solutions at ``h_c > h_m > h_f``.
