@@ -40,23 +40,12 @@ import numpy as np  # noqa: E402
 from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import conductivity_column, solve_periodic  # noqa: E402
 from flowup.flow.cutcell import boundary_options  # noqa: E402
+from flowup.flow.geometries import grid_shifts  # noqa: E402
 from flowup.flow.subvoxel import domain_surface, sphere_fluid  # noqa: E402
 from flowup.upscale.richardson import convergence_trend, observed_order  # noqa: E402
 
 AXES = {"x": 0, "y": 1, "z": 2}
 BOUNDARIES = ("staircase", "subvoxel", "cutcell")
-#: 3D Kronecker (R3) sequence: well-spread sub-voxel shifts for any number of offsets
-_R3 = 1.0 / np.array([1.2207440846, 1.2207440846**2, 1.2207440846**3])
-
-
-def grid_shifts(count: int) -> np.ndarray:
-    """``count`` sub-voxel shifts in [0, 1)^3, the first (0, 0, 0).
-
-    >>> grid_shifts(3).round(3).tolist()
-    [[0.0, 0.0, 0.0], [0.819, 0.671, 0.55], [0.638, 0.342, 0.1]]
-    """
-    return np.mod(np.arange(count)[:, None] * _R3[None, :], 1.0)
-
 
 def periodic_cell(positions: np.ndarray, radii: np.ndarray, box_lo: np.ndarray,
                   box_hi: np.ndarray, inset: float) -> tuple[np.ndarray, np.ndarray,

@@ -16,7 +16,7 @@ from test_flow_subvoxel import ZICK_HOMSY_SC, pipe_error, random_spheres, sc_err
 from flowup.config import ConfigError, load_config, resolve_cases
 from flowup.flow import mac, solve_periodic, solve_stokes
 from flowup.flow.cutcell import CutCells, cut_cells, sampled_fraction
-from flowup.flow.geometries import PipeSurface
+from flowup.flow.geometries import PipeSurface, grid_shifts
 from flowup.flow.subvoxel import SphereSurface, sphere_fluid
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -136,9 +136,9 @@ def test_pipe_poiseuille_cutcell_second_order():
     assert abs(err[0]) < 0.5 * abs(pipe_error(radii[0], True))
 
 
-def sc_error_cut(n: int, c: float) -> float:
+def sc_error_cut(n: int, c: float, shift=(0.0, 0.0, 0.0)) -> float:
     a = (3 * c / (4 * np.pi)) ** (1 / 3) * n
-    centre = np.array([[n / 2, n / 2, n / 2]])
+    centre = np.array([[n / 2, n / 2, n / 2]]) + np.asarray(shift)
     surf = SphereSurface(centre, [a], (n, n, n), periodic=True)
     cut = cut_cells(surf)
     r = solve_periodic(cut.fluid, 0, surface=surf, cut=cut)
@@ -201,18 +201,6 @@ def test_simple_cubic_cutcell_any_placement_16_cells():
     Homsy for every c and each of 8 shifts (measured at most 2.7 %, docs/flow.md; here
     the three densest arrays, where subvoxel reaches 4.0 % and staircase 8.9 %, and 4
     shifts, to keep the test short)."""
-    # the first shifts of benchmarks/study_periodic_order.py (a 3D Kronecker sequence)
-    shifts = np.mod(np.arange(4)[:, None] / 1.2207440846 ** np.arange(1, 4), 1.0)
-    n = 16
-    worst = 0.0
-    for c in (0.216, 0.343, 0.45):
-        a = (3 * c / (4 * np.pi)) ** (1 / 3) * n
-        for shift in shifts:
-            surf = SphereSurface(np.array([[n / 2, n / 2, n / 2]]) + shift, [a], (n, n, n),
-                                 periodic=True)
-            cut = cut_cells(surf)
-            r = solve_periodic(cut.fluid, 0, surface=surf, cut=cut)
-            assert r.converged
-            k = r.velocity[0][:n].sum() / n**3
-            worst = max(worst, abs(k / (n**3 / (6 * np.pi * a * ZICK_HOMSY_SC[c])) - 1))
+    worst = max(abs(sc_error_cut(16, c, shift)) for c in (0.216, 0.343, 0.45)
+                for shift in grid_shifts(4))
     assert worst < 0.03

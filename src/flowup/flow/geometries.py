@@ -169,3 +169,15 @@ class PipeSurface:
         aps = tuple(np.broadcast_to(a, self.shape).astype(np.float32)
                     for a in (cross, on_y, on_z))
         return CutCells(volume, aps, phi_min, aperture_min)
+
+
+def grid_shifts(count: int) -> np.ndarray:
+    """``count`` well-spread sub-voxel shifts in [0, 1)^3 (a 3D Kronecker sequence), the
+    first (0, 0, 0): grid placements of a geometry for convergence studies.
+
+    >>> grid_shifts(3).round(3).tolist()
+    [[0.0, 0.0, 0.0], [0.819, 0.671, 0.55], [0.638, 0.342, 0.099]]
+    """
+    g = 1.2207440846  # the plastic number generalised to 3D (R3 sequence)
+    step = 1.0 / np.array([g, g**2, g**3])
+    return np.mod(np.arange(count)[:, None] * step[None, :], 1.0)
