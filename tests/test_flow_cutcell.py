@@ -14,7 +14,7 @@ import pytest
 from test_flow_subvoxel import ZICK_HOMSY_SC, pipe_error, random_spheres, sc_error
 
 from flowup.config import ConfigError, load_config, resolve_cases
-from flowup.flow import mac, solve_periodic, solve_stokes
+from flowup.flow import mac, permeability_periodic, solve_periodic, solve_stokes
 from flowup.flow.cutcell import CutCells, cut_cells, sampled_fraction
 from flowup.flow.geometries import PipeSurface, grid_shifts
 from flowup.flow.subvoxel import SphereSurface, sphere_fluid
@@ -103,6 +103,59 @@ def test_inflow_flux_is_conserved_through_every_cross_section():
     assert res.converged
     flux = res.velocity[0].sum(axis=(1, 2))
     np.testing.assert_allclose(flux, flux[0], rtol=1e-7)
+
+
+def _direct(system, rhs):
+    import scipy.sparse.linalg as spla
+
+    return spla.splu(system.to_csr().tocsc(), permc_spec="COLAMD").solve(rhs)
+
+
+def test_decoupled_unknowns_are_eliminated_exactly():
+    """The cut-cell face nodes inside a sphere couple to no other velocity; solving for
+    them from the pressure (the default) gives the same pressure and face velocities as
+    the full system, in periodic and inflow mode, with fewer unknowns (direct solves)."""
+    c, r = random_spheres(30, 16.0, 5)
+    cases = [(SphereSurface(c, r, (16, 16, 16), periodic=True), None)]
+    cases.append((SphereSurface(c + [2.0, 0, 0], r, (20, 16, 16), box_lo=(2.0, 0.0, 0.0)),
+                  0))
+    for surf, axis in cases:
+        cut = cut_cells(surf)
+        ap = cut.open_apertures()
+        full = mac.assemble(cut.fluid, axis, surface=surf, apertures=ap, eliminate=False)
+        red = mac.assemble(cut.fluid, axis, surface=surf, apertures=ap)
+        assert full.eliminated is None
+        n_el = red.eliminated.diagonal.size
+        assert n_el > 0.02 * full.n_u and red.n_u == full.n_u - n_el
+        if axis is None:  # (the inflow outlet rows are not symmetric in either system)
+            assert abs(red.to_csr() - red.to_csr().T).max() < 1e-12
+        for direction in ((0, 1, 2) if axis is None else (None,)):
+            if axis is None:
+                bf, br = mac.periodic_rhs(full, direction), mac.periodic_rhs(red, direction)
+            else:
+                bf, br = full.rhs, red.rhs
+            pf, vf = mac.unpack(full, _direct(full, bf), direction)
+            pr, vr = mac.unpack(red, _direct(red, br), direction)
+            np.testing.assert_allclose(pr, pf, rtol=1e-9, atol=1e-9 * np.nanmax(abs(pf)))
+            for a, b in zip(vr, vf, strict=True):
+                np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * abs(vf[0]).max())
+        if axis is None:
+            with pytest.raises(ValueError, match="direction"):
+                mac.unpack(red, np.zeros(red.n))  # which force the eliminated rows feel
+
+
+def test_eliminated_unknowns_do_not_change_the_iterative_solve():
+    """The Krylov solve with the eliminated system (pressure block in the operator, exact
+    conductances in the preconditioner's Schur matrix) gives the K of the full system."""
+    c, r = random_spheres(30, 16.0, 5)
+    surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
+    cut = cut_cells(surf)
+    K_red, res = permeability_periodic(cut.fluid, surface=surf, cut=cut, tol=1e-9)
+    K_full, full = permeability_periodic(cut.fluid, surface=surf, cut=cut, tol=1e-9,
+                                         eliminate=False)
+    assert all(x.converged for x in res + full)
+    np.testing.assert_allclose(K_red, K_full, rtol=1e-6, atol=1e-9 * K_full.max())
+    assert res[0].n_unknowns < full[0].n_unknowns
 
 
 def test_cut_fluid_mask_is_required():

@@ -79,8 +79,8 @@ def test_subvoxel_blocks_stay_symmetric_positive_definite():
     c, r = random_spheres(40, 16.0, 5)
     fluid = sphere_fluid(c, r, (16, 16, 16), periodic=True)
     surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
-    system = mac.assemble(fluid, None, surface=surf)
-    ref = mac.assemble(fluid, None)
+    system = mac.assemble(fluid, None, surface=surf, eliminate=False)
+    ref = mac.assemble(fluid, None, eliminate=False)
     for a, a0 in zip(system.A, ref.A, strict=True):
         assert abs(a - a.T).max() < 1e-12
         assert np.all(a.diagonal() > 0)

@@ -133,6 +133,9 @@ class MacSystem:
         Cut-cell continuity (:mod:`flowup.flow.cutcell`): the fluid area fraction of each
         velocity unknown's face (blocks concatenated), which weights its column of the
         divergence and its row of the gradient; None: every face is open (1).
+    eliminated : Eliminated or None
+        Velocity unknowns taken out of the linear system exactly
+        (:class:`Eliminated`); None: none.
     """
 
     shape: tuple[int, int, int]
@@ -151,6 +154,7 @@ class MacSystem:
     full_to_reduced: np.ndarray
     component: np.ndarray
     aperture: np.ndarray | None = None
+    eliminated: Eliminated | None = None
 
     @property
     def n_u_blocks(self) -> tuple[int, int, int]:
@@ -180,12 +184,107 @@ class MacSystem:
             o += m
         out[:nu] += self.G @ p
         out[nu:] = self.G.T @ u
+        if self.eliminated is not None:
+            out[nu:] -= self.eliminated.conductance(p)
         return out
+
+    @property
+    def pressure_block(self) -> sp.csr_matrix | None:
+        """The pressure-pressure block ``-G_e^T D_e^-1 G_e`` that the eliminated unknowns
+        leave behind (:class:`Eliminated`), ``(n_p, n_p)``; None: zero. Built on demand
+        (the iteration applies it as :meth:`Eliminated.conductance`)."""
+        el = self.eliminated
+        if el is None:
+            return None
+        return (-(el.gradient.T @ (sp.diags(1.0 / el.diagonal) @ el.gradient))).tocsr()
 
     def to_csr(self) -> sp.csr_matrix:
         """The full saddle-point matrix (for direct solves of small systems)."""
         a = sp.block_diag(self.A, format="csr")
-        return sp.bmat([[a, self.G], [self.G.T, None]], format="csr")
+        return sp.bmat([[a, self.G], [self.G.T, self.pressure_block]], format="csr")
+
+
+@dataclass(frozen=True)
+class Eliminated:
+    """Velocity unknowns that :func:`assemble` takes out of the linear system exactly.
+
+    A velocity unknown whose row of the viscous operator holds its diagonal alone, and
+    whose column no other row refers to, obeys ``D u + g^T p = f`` by itself. With
+    sub-voxel walls these are the face nodes inside a sphere whose face is partly open
+    (cut-cell continuity: 13 % of the velocity unknowns at 200^3 on the paper-size
+    packing, 24 % at 100^3); on staircase walls, faces of one-cell pockets. Substituting
+    ``u = (f - g^T p) / D`` into continuity is exact: the pressure block gains
+    ``-G_e^T D^-1 G_e`` (:attr:`MacSystem.pressure_block`) and the continuity right-hand
+    side ``-G_e^T D^-1 f_e``, and the solver carries fewer unknowns. :func:`unpack` puts
+    the eliminated velocities back.
+
+    >>> fluid = np.zeros((3, 3, 3), dtype=bool)
+    >>> fluid[:, 1, 1] = True  # a duct along x ...
+    >>> fluid[1, 2, 1] = True  # ... with a one-cell pocket whose face touches no other face
+    >>> s = assemble(fluid, 0)
+    >>> s.eliminated.n_blocks, s.n_u, s.n_p
+    ((0, 1, 0), 3, 4)
+
+    Attributes
+    ----------
+    face_dofs : tuple of 3 numpy.ndarray
+        Flat staggered-face index of each eliminated unknown, per component (as
+        :attr:`MacSystem.face_dofs`).
+    diagonal : numpy.ndarray
+        Its row's only entry ``D`` (blocks concatenated).
+    rhs : numpy.ndarray
+        Its row's right-hand side in the assembled problem (inflow terms; 0 when periodic).
+    force : numpy.ndarray
+        Its row's right-hand side per unit body force along its own component (the row
+        weight times the aperture; :func:`periodic_rhs`).
+    aperture : numpy.ndarray or None
+        Its face's aperture (cut-cell continuity), None: 1.
+    gradient : scipy.sparse.csr_matrix
+        Its rows of the gradient, ``(n_e, n_p)``.
+    face_cells : tuple of numpy.ndarray
+        As :attr:`MacSystem.face_cells`, for the eliminated faces (the preconditioner's
+        Schur matrix keeps them as the conductances ``a^2 / D``).
+    """
+
+    face_dofs: tuple[np.ndarray, np.ndarray, np.ndarray]
+    diagonal: np.ndarray
+    rhs: np.ndarray
+    force: np.ndarray
+    aperture: np.ndarray | None
+    gradient: sp.csr_matrix
+    face_cells: tuple[np.ndarray, np.ndarray]
+
+    @property
+    def n_blocks(self) -> tuple[int, int, int]:
+        return tuple(int(f.size) for f in self.face_dofs)  # type: ignore[return-value]
+
+    def velocity(self, p: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """``u_e = (f_e - G_e p) / D`` for the pressure unknowns ``p`` and row values
+        ``rhs`` (:attr:`rhs`, or the body-force rows of :meth:`force_rhs`)."""
+        return (rhs - self.gradient @ p) / self.diagonal
+
+    def conductance(self, p: np.ndarray) -> np.ndarray:
+        """``G_e^T D^-1 G_e p``: the flux the eliminated faces carry out of each cell
+        under the pressure ``p`` (minus the pressure block applied to ``p``)."""
+        return self.gradient.T @ ((self.gradient @ p) / self.diagonal)
+
+    def force_rhs(self, direction: int) -> np.ndarray:
+        """The rows' right-hand side for a unit body force along ``direction``."""
+        out = np.zeros(self.diagonal.size)
+        o = int(sum(self.n_blocks[:direction]))
+        m = self.n_blocks[direction]
+        out[o : o + m] = self.force[o : o + m]
+        return out
+
+
+def _decoupled(a: sp.csr_matrix) -> np.ndarray:
+    """Rows of a velocity block that hold their diagonal alone and whose column no other
+    row refers to: unknowns that :func:`assemble` solves for from the pressure."""
+    m = a.shape[0]
+    nnz = np.diff(a.indptr)
+    refs = np.bincount(a.indices, minlength=m)
+    first = a.indices[np.minimum(a.indptr[:-1], max(a.indices.size - 1, 0))]
+    return (nnz == 1) & (refs == 1) & (first == np.arange(m))
 
 
 def face_shape(shape: tuple[int, int, int], d: int) -> tuple[int, int, int]:
@@ -395,6 +494,7 @@ def assemble(
     surface: WallSurface | None = None,
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
     apertures: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    eliminate: bool = True,
 ) -> MacSystem:
     """Assemble the dimensionless MAC Stokes system.
 
@@ -427,6 +527,9 @@ def assemble(
         unknowns; the gradient and divergence of a face are weighted by its aperture, and
         cells are connected through open faces only. ``fluid`` is then the cut-cell
         pressure mask (:attr:`flowup.flow.cutcell.CutCells.fluid`).
+    eliminate : bool
+        Take the decoupled velocity unknowns out of the system exactly
+        (:class:`Eliminated`; default). False: keep every face unknown.
 
     Returns
     -------
@@ -508,6 +611,11 @@ def assemble(
     face_ap = []
     dirichlet = (np.zeros(0, dtype=ix), np.zeros(0))
     u_offset = 0
+    # eliminated (decoupled) unknowns, per block: face dofs, diagonal, rhs, force, aperture,
+    # gradient entries and cells
+    el_dofs, el_diag, el_rhs, el_force, el_ap, el_left, el_right = ([] for _ in range(7))
+    ge_rows, ge_cols, ge_vals = [], [], []
+    e_offset = 0
     cont_rhs = np.zeros(pressure_cells.size)
     cstride = np.array([shape[1] * shape[2], shape[2], 1], dtype=ix)
 
@@ -670,7 +778,25 @@ def assemble(
             a.sum_duplicates()  # wrapped neighbours: unsorted, duplicates when n_e <= 2
         else:
             a.has_sorted_indices = True
+        alone = _decoupled(a) if eliminate else np.zeros(nu, dtype=bool)
+        keep = ~alone
+        el_dofs.append(face_dofs[-1][alone])
+        el_diag.append(a.diagonal()[alone])
+        el_rhs.append(rhs[alone])
+        el_force.append(w[alone] * (1.0 if apd is None else apd[alone]))
+        if apd is not None:
+            el_ap.append(apd[alone])
+        if alone.any():  # the kept rows and columns only
+            a = a[keep][:, keep].tocsr()
+            face_dofs[-1] = face_dofs[-1][keep]
+            weights[-1] = w[keep]
+            if apd is not None:
+                face_ap[-1] = apd[keep]
+            rhs = rhs[keep]
         a_blocks.append(a)
+        # row of each face among the kept (eliminated) unknowns of the block
+        row = np.cumsum(keep) - 1
+        erow = np.cumsum(alone) - 1
 
         # cells beside each unknown face (flat cell index; -1 beyond the outlet)
         lc = list(coords)
@@ -680,18 +806,24 @@ def assemble(
         rc = list(coords)
         rc[d] = np.minimum(coords[d], nd - 1)
         rcell = sum(rc[j] * cstride[j] for j in range(3))
-        fc_left.append(aidx[lcell])
-        fc_right.append(np.where(rvalid, aidx[rcell], -1))
+        cl, cr = aidx[lcell], np.where(rvalid, aidx[rcell], -1)
+        fc_left.append(cl[keep])
+        fc_right.append(cr[keep])
+        el_left.append(cl[alone])
+        el_right.append(cr[alone])
         lp = pidx[lcell]
         rp = np.where(rvalid, pidx[rcell], -1)
-        rows_l = np.flatnonzero(lp >= 0)
-        rows_r = np.flatnonzero(rp >= 0)
-        g_rows += [rows_l + u_offset, rows_r + u_offset]
-        g_cols += [lp[rows_l], rp[rows_r]]
-        if apd is None:
-            g_vals += [np.full(rows_l.size, -area[d]), np.full(rows_r.size, area[d])]
-        else:
-            g_vals += [-area[d] * apd[rows_l], area[d] * apd[rows_r]]
+        for faces, rows, cols, vals, off in ((keep, g_rows, g_cols, g_vals, u_offset),
+                                             (alone, ge_rows, ge_cols, ge_vals, e_offset)):
+            number = row if faces is keep else erow
+            rows_l = np.flatnonzero((lp >= 0) & faces)
+            rows_r = np.flatnonzero((rp >= 0) & faces)
+            rows += [number[rows_l] + off, number[rows_r] + off]
+            cols += [lp[rows_l], rp[rows_r]]
+            if apd is None:
+                vals += [np.full(rows_l.size, -area[d]), np.full(rows_r.size, area[d])]
+            else:
+                vals += [-area[d] * apd[rows_l], area[d] * apd[rows_r]]
 
         # continuity rhs: inlet faces are the low faces of the first cell layer;
         # G^T u = -div(u_dofs) = div(u_dirichlet) = -u_D there
@@ -706,13 +838,29 @@ def assemble(
             cont_rhs[p0[okp]] -= area[d] * a0 * ud_flat[face0[okp]]
 
         rhs_u.append(rhs)
-        u_offset += nu
-        del fid, left, right, dof, coords
+        u_offset += int(keep.sum())
+        e_offset += int(alone.sum())
+        del fid, left, right, dof, coords, a
 
     G = sp.csr_matrix(
         (np.concatenate(g_vals), (np.concatenate(g_rows), np.concatenate(g_cols))),
         shape=(u_offset, pressure_cells.size),
     )
+    eliminated = None
+    if e_offset:
+        G_e = sp.csr_matrix(
+            (np.concatenate(ge_vals), (np.concatenate(ge_rows), np.concatenate(ge_cols))),
+            shape=(e_offset, pressure_cells.size),
+        )
+        diag_e, rhs_e = np.concatenate(el_diag), np.concatenate(el_rhs)
+        cont_rhs -= G_e.T @ (rhs_e / diag_e)
+        eliminated = Eliminated(
+            face_dofs=tuple(f.astype(ix, copy=False) for f in el_dofs),  # type: ignore[arg-type]
+            diagonal=diag_e, rhs=rhs_e, force=np.concatenate(el_force).astype(float),
+            aperture=None if apertures is None else np.concatenate(el_ap),
+            gradient=G_e,
+            face_cells=(np.concatenate(el_left).astype(ix), np.concatenate(el_right).astype(ix)))
+    del el_dofs, el_diag, el_rhs, el_force, el_ap, el_left, el_right, ge_rows, ge_cols, ge_vals
     rhs = np.concatenate(rhs_u + [cont_rhs])
     def compact(a: np.ndarray) -> np.ndarray:
         return a.astype(ix, copy=False)
@@ -738,6 +886,7 @@ def assemble(
         full_to_reduced=full_to_reduced,
         component=component,
         aperture=None if apertures is None else np.concatenate(face_ap).astype(np.float32),
+        eliminated=eliminated,
     )
 
 
@@ -749,16 +898,32 @@ def periodic_rhs(system: MacSystem, direction: int) -> np.ndarray:
     if system.aperture is not None:  # the force acts on the fluid part of the face
         rhs[off : off + system.n_u_blocks[direction]] *= system.aperture[
             off : off + system.n_u_blocks[direction]]
+    el = system.eliminated
+    if el is not None:  # the eliminated rows' force, moved into continuity
+        rhs[system.n_u :] -= el.gradient.T @ (el.force_rhs(direction) / el.diagonal)
     return rhs
 
 
-def unpack(system: MacSystem, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+def unpack(system: MacSystem, x: np.ndarray, direction: int | None = None,
+           ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
     """Grid arrays from a solution vector: pressure (NaN off the active cells) and the
     three staggered velocity arrays (Dirichlet inflow included, zero on wall faces).
 
     With cut-cell apertures the velocity is the superficial face velocity (aperture times
-    the unknown, i.e. the flux per face area)."""
+    the unknown, i.e. the flux per face area). Eliminated unknowns
+    (:class:`Eliminated`) are recovered from the pressure; in periodic mode that
+    needs the body-force ``direction`` of the solve (:func:`periodic_rhs`)."""
     shape = system.shape
+    el = system.eliminated
+    u_el = None
+    if el is not None and el.diagonal.size:
+        if system.axis is None and direction is None:
+            raise ValueError("unpack: a periodic system with eliminated unknowns needs "
+                             "the body-force direction")
+        f_e = el.rhs if system.axis is not None else el.force_rhs(direction)
+        u_el = el.velocity(x[system.n_u :], f_e)
+        if el.aperture is not None:
+            u_el = u_el * el.aperture
     p = np.full(int(np.prod(shape)), np.nan)
     p[system.pressure_cells] = x[system.n_u :]
     p[system.pinned_cells] = 0.0
@@ -774,6 +939,9 @@ def unpack(system: MacSystem, x: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarr
         if system.aperture is not None:
             u[system.face_dofs[d]] *= system.aperture[o : o + m]
         o += m
+        if u_el is not None:
+            e0 = int(sum(el.n_blocks[:d]))
+            u[el.face_dofs[d]] = u_el[e0 : e0 + el.n_blocks[d]]
         u = u.reshape(fs)
         if system.axis is None:
             u[_sl(d, shape[d], shape[d] + 1)] = u[_sl(d, 0, 1)]

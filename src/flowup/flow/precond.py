@@ -213,15 +213,28 @@ def _sweeps(value, name: str) -> tuple[int, int]:
 
 def schur_matrix(system: MacSystem, W: np.ndarray) -> sp.csr_matrix:
     """``G^T diag(W) G`` on all active cells (pinned ones included), built face by face
-    straight into CSR (a COO detour would need several times the final memory)."""
-    left, right = system.face_cells
+    straight into CSR (a COO detour would need several times the final memory).
+
+    Faces eliminated from the system (:class:`flowup.flow.mac.Eliminated`) enter with
+    their exact ``W = a^2 / D``, so the matrix is the same as without elimination."""
+    groups = [(*system.face_cells, W, system.n_u_blocks)]
+    el = system.eliminated
+    if el is not None and el.diagonal.size:
+        w_e = 1.0 / el.diagonal
+        if el.aperture is not None:
+            w_e *= el.aperture.astype(np.float64) ** 2
+        groups.append((*el.face_cells, w_e, el.n_blocks))
     n = system.active_cells.size
-    both = (left >= 0) & (right >= 0)
-    diag = np.bincount(left[left >= 0], weights=W[left >= 0], minlength=n)
-    diag += np.bincount(right[right >= 0], weights=W[right >= 0], minlength=n)
-    counts = 1 + np.bincount(left[both], minlength=n) + np.bincount(right[both], minlength=n)
+    diag = np.zeros(n)
+    counts = np.ones(n, dtype=np.int64)
+    for left, right, w, _ in groups:
+        diag += np.bincount(left[left >= 0], weights=w[left >= 0], minlength=n)
+        diag += np.bincount(right[right >= 0], weights=w[right >= 0], minlength=n)
+        both = (left >= 0) & (right >= 0)
+        counts += np.bincount(left[both], minlength=n) + np.bincount(right[both], minlength=n)
     indptr = np.zeros(n + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
+    del counts
     idx_t = np.int32 if indptr[-1] < 2**31 - 1 else np.int64
     indices = np.empty(int(indptr[-1]), dtype=idx_t)
     data = np.empty(int(indptr[-1]))
@@ -229,19 +242,21 @@ def schur_matrix(system: MacSystem, W: np.ndarray) -> sp.csr_matrix:
     indices[pos] = np.arange(n, dtype=idx_t)
     data[pos] = diag
     pos += 1
-    o = 0
-    # within one velocity block a cell is the low (high) side of at most one face, so the
-    # scatter below never sees a repeated row
-    for m in system.n_u_blocks:
-        sl = slice(o, o + m)
-        b = both[sl]
-        lo, hi, w = left[sl][b], right[sl][b], W[sl][b]
-        for row, col in ((lo, hi), (hi, lo)):
-            at = pos[row]
-            indices[at] = col
-            data[at] = -w
-            pos[row] += 1
-        o += m
+    # within one velocity block a cell is the low (high) side of at most one face (kept
+    # or eliminated), so the scatter below never sees a repeated row
+    for left, right, W_g, blocks in groups:
+        o = 0
+        for m in blocks:
+            sl = slice(o, o + m)
+            lo, hi = left[sl], right[sl]
+            b = (lo >= 0) & (hi >= 0)
+            lo, hi, w = lo[b], hi[b], W_g[sl][b]
+            for row, col in ((lo, hi), (hi, lo)):
+                at = pos[row]
+                indices[at] = col
+                data[at] = -w
+                pos[row] += 1
+            o += m
     S = sp.csr_matrix((data, indices, indptr.astype(idx_t)), shape=(n, n))
     S.sort_indices()
     return S

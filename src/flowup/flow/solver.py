@@ -38,6 +38,10 @@ SOLVER_DEFAULTS: dict = {
     "wall_treatment": "corner_zero",  # tangential no-slip at staircase walls (docs/flow.md)
     "surface": None,  # flow.subvoxel.SphereSurface: sub-voxel no-slip (flow.boundary)
     "cut": None,  # flow.cutcell.CutCells: cut-cell continuity (flow.boundary: cutcell)
+    # decoupled velocity unknowns (a row that is its diagonal alone) solved for exactly
+    # and left out of the Krylov system (mac.eliminate_decoupled): same solution, fewer
+    # unknowns (13 % of the cut-cell velocity unknowns at 200^3)
+    "eliminate": True,
     "log_every": 10,  # log the Krylov residual every this many iterations
     "fused_matvec": True,  # saddle-point product without temporaries (False: MacSystem's)
 }
@@ -380,6 +384,7 @@ def fused_matvec(system: mac.MacSystem) -> Callable[[np.ndarray], np.ndarray]:
         blocks.append((o, m, a))
         o += m
     nu, n_p, G = system.n_u, system.n_p, system.G
+    el = system.eliminated
 
     def matvec(x: np.ndarray) -> np.ndarray:
         x = np.ascontiguousarray(x, dtype=np.float64)
@@ -392,6 +397,13 @@ def fused_matvec(system: mac.MacSystem) -> Callable[[np.ndarray], np.ndarray]:
         _sparsetools.csr_matvec(nu, n_p, G.indptr, G.indices, G.data, p, out[:nu])
         # G^T as the CSC matrix with G's CSR arrays
         _sparsetools.csc_matvec(n_p, nu, G.indptr, G.indices, G.data, u, out[nu:])
+        if el is not None:  # minus the eliminated faces' conductance: out_p -= C p
+            Ge = el.gradient
+            q = np.zeros(Ge.shape[0])
+            _sparsetools.csr_matvec(Ge.shape[0], n_p, Ge.indptr, Ge.indices, Ge.data, p, q)
+            q /= -el.diagonal
+            _sparsetools.csc_matvec(n_p, Ge.shape[0], Ge.indptr, Ge.indices, Ge.data, q,
+                                    out[nu:])
         return out
 
     return matvec
@@ -508,6 +520,7 @@ def solve_stokes(
         rss.mark("assembly")
         system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"],
                               apertures=_apertures(f, opts["cut"]),
+                              eliminate=opts["eliminate"],
                               spacing=rs)
         t_asm = time.perf_counter() - t
         if log is not None:
@@ -549,7 +562,7 @@ def solve_stokes(
 
 def _periodic_result(system, out, direction, voxel_size, viscosity, body_force, seconds,
                      peak_mb, t_asm=0.0) -> StokesResult:
-    p, vel = mac.unpack(system, out.x)
+    p, vel = mac.unpack(system, out.x, direction)
     # zero mean pressure per connected component (the assembly's components: with
     # cut-cell apertures cells connect through open faces only)
     ncomp = int(system.pinned_cells.size)
@@ -619,6 +632,7 @@ def solve_periodic(
     with PeakRSS() as rss:
         system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
                               apertures=_apertures(f, opts["cut"]),
+                              eliminate=opts["eliminate"],
                               spacing=mac.spacing_ratios(voxel_size)[1])
         t_asm = time.perf_counter() - t0
         out, _ = _solve_system(system, mac.periodic_rhs(system, axis), tol, opts, pre, log)
@@ -689,6 +703,7 @@ def permeability_periodic(
             if system is None:
                 system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
                                       apertures=_apertures(f, opts["cut"]),
+                                      eliminate=opts["eliminate"],
                                       spacing=mac.spacing_ratios(voxel_size)[1])
             if log is not None:
                 log(f"periodic solve, body force along axis {j}")
