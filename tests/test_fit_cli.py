@@ -69,3 +69,15 @@ def test_errors(capsys, tmp_path):
     assert main([str(p)]) == 1
     assert "at least 2" in capsys.readouterr().err
     assert main([str(tmp_path / "missing.csv")]) == 2
+
+
+def test_a_table_with_one_axis_says_what_its_mean_is(tmp_path, capsys):
+    t = read_table(REF / "paper_upscaling.csv").query("case == 'B1'").copy()
+    t[["K22", "K33"]] = float("nan")
+    t.to_csv(tmp_path / "x_only.csv", index=False)
+    assert main([str(tmp_path / "x_only.csv")]) == 0
+    assert "K is the mean of K11 only" in capsys.readouterr().out
+    assert main([str(tmp_path / "x_only.csv"), "--json"]) == 0
+    obj = json.loads(capsys.readouterr().out)
+    assert obj["mean_of"] == ["K11"] and set(obj["components"]) == {"K11"}
+    assert obj["alpha1"] == pytest.approx(obj["components"]["K11"]["alpha1"], rel=1e-12)

@@ -180,8 +180,30 @@ def test_read_fit_table_round_trip(tmp_path):
         read_fit_table(tmp_path / "none.csv")
 
 
-def test_fit_names_case_and_axes_when_axes_are_missing():
+def test_fit_of_a_case_solved_along_x_only(tmp_path):
+    """flow.axes: [x]: the mean fit is of K11 (labelled by mean_of), the reference and
+    its anchor use K11 only, and the artifact round-trips; with no axis: a clear error."""
+    from flowup.fit.io import read_fit
+
     df = build_table(_records())
     df[["K22", "K33"]] = np.nan
-    with pytest.raises(ValueError, match=r"case A: .*only axes x were solved"):
+    fits = fit_table(df)
+    assert fits.mean_of == ("K11",) and set(fits.components) == {"K11"}
+    assert fits.mean.raw == fits.components["K11"].raw
+    assert fits.mean.K0 == pytest.approx(fits.reference.K_diag[0])
+    # the same as a three-axis table whose three entries are K11
+    same = df.copy()
+    same["K22"] = same["K33"] = same["K11"]
+    three = fit_table(same)
+    assert three.mean_of == ("K11", "K22", "K33")
+    assert three.mean.alpha1 == pytest.approx(fits.mean.alpha1, rel=1e-12)
+    assert three.mean.C2 == pytest.approx(fits.mean.C2, rel=1e-12)
+    js, h5 = write_fit(fits, tmp_path / "ck_fit.json", tmp_path / "ck_fit.h5",
+                       provenance(case="A"))
+    back = read_fit(js)
+    assert back.fits.mean_of == ("K11",) and back.mean.raw == fits.mean.raw
+    assert np.isnan(back.fits.reference.K_diag[1])
+    assert read_artifact(h5).attrs["mean_of"] == "K11"
+    df["K11"] = np.nan
+    with pytest.raises(ValueError, match=r"case A: no axis was solved"):
         fit_table(df)

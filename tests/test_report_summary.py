@@ -219,3 +219,17 @@ def test_case_comparison_shows_the_whole_grid_porosity(paper_dir):
     assert "η whole grid [-]" in table.columns and "η whole ratio" in table.columns
     doc = build_summary({"A": t}, {}, paper).to_markdown()
     assert "(whole grid before trimming: " in doc
+
+
+def test_table2_labels_a_case_solved_along_some_axes(paper_dir):
+    """A case with flow.axes [x] has a K11 fit, not the mean of three: Table 2 says so."""
+    from flowup.report.summary import ck_comparison
+
+    t = S.table_frame("A")
+    fit = read_case_fit(S.write_ck_fit(t, paper_dir.parent / "ck_fit.json"))
+    ref = load_reference(paper_dir)
+    table = ck_comparison({"A": fit, "B1": fit}, ref.ck,
+                          {"A": ("K11",), "B1": ("K11", "K22", "K33")})
+    assert [r[0] for r in table.rows] == ["A (mean of K11)", "B1"]
+    assert "solved only those axes" in table.caption
+    assert "solved only" not in ck_comparison({"A": fit}, ref.ck).caption

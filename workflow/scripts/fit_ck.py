@@ -16,5 +16,6 @@ fits = fit_table(table, reference=reference)
 prov = provenance(case=snakemake.wildcards.case, wildcards=dict(snakemake.wildcards), config=cfg)
 write_fit(fits, snakemake.output.json, snakemake.output.h5, prov)
 m = fits.mean
-logging.info("C1=%.4g alpha1=%.4f C2=%.4g alpha2=%.4f eta0=%s (%d rows, %d excluded)",
-             m.C1, m.alpha1, m.C2, m.alpha2, m.eta0, fits.n_rows, fits.n_excluded)
+logging.info("C1=%.4g alpha1=%.4f C2=%.4g alpha2=%.4f eta0=%s (%d rows, %d excluded; mean of %s)",
+             m.C1, m.alpha1, m.C2, m.alpha2, m.eta0, fits.n_rows, fits.n_excluded,
+             ", ".join(fits.mean_of))

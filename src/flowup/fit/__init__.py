@@ -24,6 +24,7 @@ from flowup.fit.carman_kozeny import (
     fit_table,
     mean_diagonal,
     reference_state,
+    solved_components,
     usable_rows,
 )
 from flowup.fit.lookup import (
@@ -51,5 +52,6 @@ __all__ = [
     "mean_diagonal",
     "reference_state",
     "to_paper_units",
+    "solved_components",
     "usable_rows",
 ]

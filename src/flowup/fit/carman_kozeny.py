@@ -190,7 +190,8 @@ class ReferenceState:
     porosity : float
         ``eta0`` [1].
     K_diag : tuple of float
-        ``(K11, K22, K33)`` of the reference snapshot (units of the table's ``K``).
+        ``(K11, K22, K33)`` of the reference snapshot (units of the table's ``K``; NaN for
+        an axis that was not solved).
     """
 
     porosity: float
@@ -198,8 +199,9 @@ class ReferenceState:
 
     @property
     def K_mean(self) -> float:
-        """Mean of the diagonal, the anchor ``K0`` of the mean-conductivity fit."""
-        return float(np.mean(self.K_diag))
+        """Mean of the solved diagonal entries, the anchor ``K0`` of the mean fit."""
+        k = np.asarray(self.K_diag, dtype=float)
+        return float(k[np.isfinite(k)].mean()) if np.isfinite(k).any() else float("nan")
 
 
 @dataclass(frozen=True)
@@ -209,9 +211,10 @@ class CKFitSet:
     Attributes
     ----------
     mean : CKFit
-        Fit of ``(K11 + K22 + K33) / 3`` over all usable rows (the paper's Table 2).
+        Fit of ``(K11 + K22 + K33) / 3`` over all usable rows (the paper's Table 2); of
+        the mean of the solved entries when the table has only some axes (``mean_of``).
     components : Mapping[str, CKFit]
-        ``"K11"``, ``"K22"``, ``"K33"`` fitted separately.
+        ``"K11"``, ``"K22"``, ``"K33"`` fitted separately (the solved ones).
     branches : Mapping[str, CKFit]
         Mean-diagonal fit restricted to each branch present (``"L"``, ``"U"``).
     reference : ReferenceState or None
@@ -220,6 +223,9 @@ class CKFitSet:
         Rows used (converged, finite, positive).
     n_excluded : int
         Rows dropped (not converged, missing or non-positive values).
+    mean_of : tuple of str
+        The diagonal entries the mean fit averages: all of :data:`COMPONENTS`, or the
+        solved ones of a case with ``flow.axes`` a subset (``("K11",)`` for ``[x]``).
     """
 
     mean: CKFit
@@ -228,6 +234,7 @@ class CKFitSet:
     reference: ReferenceState | None = None
     n_rows: int = 0
     n_excluded: int = 0
+    mean_of: tuple[str, ...] = COMPONENTS
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "components", MappingProxyType(dict(self.components)))
@@ -242,6 +249,7 @@ class CKFitSet:
             {
                 "n_rows": self.n_rows,
                 "n_excluded": self.n_excluded,
+                "mean_of": list(self.mean_of),
                 "mean": self.mean.to_dict(),
                 "components": {k: v.to_dict() for k, v in self.components.items()},
                 "branches": {k: v.to_dict() for k, v in self.branches.items()},
@@ -440,16 +448,30 @@ def fit_carman_kozeny(
     )
 
 
-def usable_rows(table: pd.DataFrame) -> pd.Series:
+def solved_components(table: pd.DataFrame) -> tuple[str, ...]:
+    """The diagonal entries a table has values for (``flow.axes`` of its case).
+
+    >>> solved_components(pd.DataFrame({"K11": [1.0], "K22": [np.nan], "K33": [np.nan]}))
+    ('K11',)
+    """
+    missing = [c for c in COMPONENTS if c not in table.columns]
+    if missing:
+        raise KeyError(f"table lacks column(s) {missing} (has: {list(table.columns)})")
+    vals = table[list(COMPONENTS)].apply(pd.to_numeric, errors="coerce")
+    return tuple(c for c in COMPONENTS if np.isfinite(vals[c].to_numpy(dtype=float)).any())
+
+
+def usable_rows(table: pd.DataFrame, components: tuple[str, ...] = COMPONENTS) -> pd.Series:
     """Boolean mask of rows usable for a fit: converged, finite, positive porosity/K.
 
-    ``table`` needs ``porosity``, ``K11``, ``K22``, ``K33``; an optional ``converged``
-    column (bool) excludes failed solves.
+    ``table`` needs ``porosity``, ``K11``, ``K22``, ``K33``; only ``components`` of them
+    must be finite (:func:`solved_components` for a case solved along some axes). An
+    optional ``converged`` column (bool) excludes failed solves.
     """
     missing = [c for c in ("porosity", *COMPONENTS) if c not in table.columns]
     if missing:
         raise KeyError(f"table lacks column(s) {missing} (has: {list(table.columns)})")
-    vals = table[["porosity", *COMPONENTS]].apply(pd.to_numeric, errors="coerce")
+    vals = table[["porosity", *components]].apply(pd.to_numeric, errors="coerce")
     ok = np.isfinite(vals.to_numpy(dtype=float)).all(axis=1) & (vals.to_numpy() > 0).all(axis=1)
     mask = pd.Series(ok, index=table.index)
     if "converged" in table.columns:
@@ -472,19 +494,15 @@ def _truthy(v: Any) -> bool:
         return False
 
 
-def _too_few_rows(table: pd.DataFrame, n_usable: int) -> str:
+def _too_few_rows(table: pd.DataFrame, n_usable: int, components: tuple[str, ...]) -> str:
     """Why a table leaves fewer than 2 rows to fit, naming its case and the axes it has."""
     cases = sorted({str(c) for c in table["case"].dropna()}) if "case" in table else []
     where = f"case {', '.join(cases)}: " if cases else ""
-    vals = table[list(COMPONENTS)].apply(pd.to_numeric, errors="coerce")
-    present = [k for k in COMPONENTS if np.isfinite(vals[k].to_numpy(dtype=float)).any()]
-    if len(present) < len(COMPONENTS):
-        axes = ", ".join("xyz"[COMPONENTS.index(k)] for k in present) or "none"
-        return (f"{where}the Carman-Kozeny fit needs K11, K22 and K33 (the mean of the "
-                f"diagonal) but only axes {axes} were solved (K {', '.join(present) or '-'}"
-                "); solve all three axes (flow.axes: [x, y, z])")
+    if not components:
+        return f"{where}no axis was solved (K11, K22 and K33 are all missing)"
     return (f"{where}need at least 2 usable rows for a fit, got {n_usable} of {len(table)} "
-            "(rows must be converged with finite, positive porosity and K11, K22, K33)")
+            f"(rows must be converged with finite, positive porosity and "
+            f"{', '.join(components)})")
 
 
 def reference_state(
@@ -509,7 +527,7 @@ def reference_state(
     """
     if "load_kpa" not in table.columns or "branch" not in table.columns:
         return None
-    sel = usable_rows(table)
+    sel = usable_rows(table, solved_components(table))
     sel &= np.isclose(pd.to_numeric(table["load_kpa"], errors="coerce"), load_kpa)
     sel &= branch_labels(table["branch"]) == branch
     if "removal_set" in table.columns:
@@ -520,7 +538,8 @@ def reference_state(
     row = rows.iloc[0]
     return ReferenceState(
         porosity=float(row["porosity"]),
-        K_diag=tuple(float(row[c]) for c in COMPONENTS),  # type: ignore[arg-type]
+        K_diag=tuple(float(pd.to_numeric(row[c], errors="coerce"))  # type: ignore[arg-type]
+                     for c in COMPONENTS),
     )
 
 
@@ -567,25 +586,34 @@ def fit_table(
     e0 = eta0 if eta0 is not None else (None if reference is None else reference.porosity)
     if K0 is not None and e0 is None:
         raise ValueError("K0 given without eta0 (and the table has no reference snapshot)")
-    mask = usable_rows(table)
+    solved = solved_components(table)
+    mask = usable_rows(table, solved)
     data = table[mask]
-    if len(data) < 2:
-        raise ValueError(_too_few_rows(table, len(data)))
+    if not solved or len(data) < 2:
+        raise ValueError(_too_few_rows(table, len(data), solved))
     eta = data["porosity"].to_numpy(dtype=float)
-    kdiag = data[list(COMPONENTS)].to_numpy(dtype=float)
-    k0 = K0 if K0 is not None else (None if reference is None else reference.K_mean)
-    mean = fit_carman_kozeny(eta, kdiag, e0, k0, confidence)
+    ksolved = data[list(solved)].to_numpy(dtype=float)
+    # the mean of the solved diagonal entries: (K11 + K22 + K33) / 3 when all were solved
+    kmean = ksolved.mean(axis=1)
+    k0 = K0
+    if k0 is None and reference is not None:
+        # the reference's mean over the same entries (a parent may have solved more axes)
+        ref = np.array([reference.K_diag[COMPONENTS.index(c)] for c in solved], dtype=float)
+        k0 = float(ref.mean()) if np.isfinite(ref).all() else None
+    mean = fit_carman_kozeny(eta, kmean, e0, k0, confidence)
     components = {}
-    for i, name in enumerate(COMPONENTS):
-        k0i = None if reference is None else reference.K_diag[i]
-        components[name] = fit_carman_kozeny(eta, kdiag[:, i], e0, k0i, confidence)
+    for i, name in enumerate(solved):
+        k0i = None if reference is None else reference.K_diag[COMPONENTS.index(name)]
+        if k0i is not None and not np.isfinite(k0i):
+            k0i = None
+        components[name] = fit_carman_kozeny(eta, ksolved[:, i], e0, k0i, confidence)
     branches = {}
     if "branch" in data.columns:
         labels = branch_labels(data["branch"])
         for br in sorted(set(labels) - {""}):
             sel = labels == br
             if sel.sum() >= 3:
-                branches[br] = fit_carman_kozeny(eta[sel], kdiag[sel], e0, k0, confidence)
+                branches[br] = fit_carman_kozeny(eta[sel], kmean[sel], e0, k0, confidence)
     return CKFitSet(
         mean=mean,
         components=components,
@@ -593,4 +621,5 @@ def fit_table(
         reference=reference,
         n_rows=int(mask.sum()),
         n_excluded=int((~mask).sum()),
+        mean_of=solved,
     )

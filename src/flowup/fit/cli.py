@@ -48,7 +48,8 @@ def _summary(name: str | None, fits: Any) -> dict[str, Any]:
         )
     else:
         out.update(C2=None, alpha2=None)
-    out.update(eta0=m.eta0, K0=m.K0, n=fits.n_rows, n_excluded=fits.n_excluded)
+    out.update(eta0=m.eta0, K0=m.K0, n=fits.n_rows, n_excluded=fits.n_excluded,
+               mean_of=list(fits.mean_of))
     out["components"] = {
         k: {"C1": f.C1, "alpha1": f.alpha1, "C2": f.C2, "alpha2": f.alpha2}
         for k, f in fits.components.items()
@@ -92,6 +93,10 @@ def _human(rows: list[dict[str, Any]]) -> str:
         "K = C1 eta^alpha1 ; K = C2 (eta/eta0)^alpha2 (C2 anchored at the measured K0 of the "
         "reference snapshot when known); C in the units of the table's K."
     )
+    for r in rows:
+        if len(r.get("mean_of", "xyz")) < 3:
+            lines.append(f"case {r['case'] or '-'}: K is the mean of "
+                         f"{', '.join(r['mean_of'])} only (the axes solved).")
     return "\n".join(lines)
 
 

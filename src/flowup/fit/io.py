@@ -379,7 +379,8 @@ def write_fit(
     HDF5 layout: ``mean/{raw,normalized}/{prefactor, prefactor_se, prefactor_ci,
     log_prefactor_se, exponent, exponent_se, exponent_ci, eta_scale, r2, rmse_log, n, dof,
     anchored}``, the same under ``components/K11..K33/`` and ``branches/L|U/``; root attrs
-    ``C1, alpha1, C2, alpha2, eta0, K0, n_rows, n_excluded, K_units``.
+    ``C1, alpha1, C2, alpha2, eta0, K0, n_rows, n_excluded, K_units, mean_of`` (the
+    diagonal entries the mean fit averages, e.g. ``"K11,K22,K33"``).
     """
     prov = dict(provenance) if provenance is not None else _provenance()
     summary = fit_to_json(fit_result, units)
@@ -392,7 +393,8 @@ def write_fit(
     for name, fit in fit_result.branches.items():
         datasets.update(_ckfit_datasets(f"branches/{name}", fit, units))
     attrs = {k: summary[k] for k in ("C1", "alpha1", "C2", "alpha2", "eta0", "K0")}
-    attrs.update(n_rows=fit_result.n_rows, n_excluded=fit_result.n_excluded, K_units=units)
+    attrs.update(n_rows=fit_result.n_rows, n_excluded=fit_result.n_excluded, K_units=units,
+                 mean_of=",".join(fit_result.mean_of))
     attrs = {k: (float("nan") if v is None else v) for k, v in attrs.items()}
     write_artifact(h5_path, datasets, attrs=attrs, provenance_attrs=prov)
     return json_path, h5_path
@@ -487,10 +489,13 @@ def read_fit(path: str | os.PathLike) -> FitArtifact:
             branches={k: _ck(v, f"branches.{k}") for k, v in data["branches"].items()},
             reference=None if ref is None else ReferenceState(
                 porosity=float(ref["porosity"]),
-                K_diag=tuple(float(k) for k in ref["K_diag"]),  # type: ignore[arg-type]
+                K_diag=tuple(float("nan") if k is None else float(k)  # type: ignore[arg-type]
+                             for k in ref["K_diag"]),
             ),
             n_rows=int(data["n_rows"]),
             n_excluded=int(data["n_excluded"]),
+            # fits written before the key existed averaged all three entries
+            mean_of=tuple(str(c) for c in data.get("mean_of", COMPONENTS)),
         )
         return FitArtifact(fits=fits, units=str(data["units"]),
                            provenance=dict(data["provenance"]), path=p)

@@ -34,10 +34,10 @@ from numpy.typing import ArrayLike
 from scipy.interpolate import PchipInterpolator
 
 from flowup.fit.carman_kozeny import (
-    COMPONENTS,
     branch_labels,
     fit_power_law,
     mean_diagonal,
+    solved_components,
     usable_rows,
 )
 
@@ -209,18 +209,20 @@ class PermeabilityTable:
         extrapolation, monotone, tail_exponent, units
             As in :meth:`from_data`.
         """
-        mask = usable_rows(table)
+        solved = solved_components(table)
+        mask = usable_rows(table, solved)
         if branch is not None:
             if "branch" not in table.columns:
                 raise KeyError("table has no 'branch' column to select a branch from")
             mask &= branch_labels(table["branch"]) == branch
         data = table[mask]
-        if component == "mean":
-            k = data[list(COMPONENTS)].to_numpy(dtype=float)
-        elif component in COMPONENTS:
+        if component == "mean":  # of the solved entries (CKFitSet.mean_of)
+            k = data[list(solved)].to_numpy(dtype=float).mean(axis=1)
+        elif component in solved:
             k = data[component].to_numpy(dtype=float)
         else:
-            raise ValueError(f"component must be 'mean' or one of {COMPONENTS}, got {component!r}")
+            raise ValueError(f"component must be 'mean' or one of the solved {solved}, "
+                             f"got {component!r}")
         return cls.from_data(
             data["porosity"].to_numpy(dtype=float), k, extrapolation, monotone, tail_exponent,
             units,

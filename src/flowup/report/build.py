@@ -20,9 +20,10 @@ import pandas as pd
 
 from flowup.biot.io import read_metrics, read_result
 from flowup.fit.carman_kozeny import CKFit
+from flowup.fit.io import read_fit
 from flowup.io import ArtifactError, write_atomic
 from flowup.report import figures as F
-from flowup.report.data import read_case_fit, read_case_table, read_solves
+from flowup.report.data import paper_fit, read_case_fit, read_case_table, read_solves
 from flowup.report.paper import PaperReference, load_reference
 from flowup.report.summary import build_summary
 from flowup.upscale.io import read_comparison_table, read_richardson_table
@@ -266,7 +267,9 @@ def make_summary(
         return viscosity.get(case, 1.0) if isinstance(viscosity, Mapping) else viscosity
 
     tables = {c: read_case_table(p, mu(c)) for c, p in table_paths.items()}
-    fits = {c: read_case_fit(p, mu(c)) for c, p in fit_paths.items()}
+    arts = {c: read_fit(p) for c, p in fit_paths.items()}
+    fits = {c: paper_fit(a, mu(c)) for c, a in arts.items()}
+    mean_of = {c: a.fits.mean_of for c, a in arts.items()}
     ex = (None if biot_example_paths is None else
           {s: read_metrics(p) for s, p in biot_example_paths.items()})
     cases = {s: read_metrics(p) for s, p in (biot_case_paths or {}).items()}
@@ -274,7 +277,8 @@ def make_summary(
     prov = {**versions(), **dict(provenance or {})}
     rich = {c: read_richardson_table(p) for c, p in (richardson_paths or {}).items()}
     comp = {c: read_comparison_table(p) for c, p in (comparison_paths or {}).items()}
-    doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, rich, comp)
+    doc = build_summary(tables, fits, ref, ex, cases, solves, prov, figures, rich, comp,
+                        mean_of)
     out_md = Path(out_md)
     out_md.parent.mkdir(parents=True, exist_ok=True)
     _write_atomic(out_md, doc.to_markdown())

@@ -231,8 +231,15 @@ def _ratio_summary(table: pd.DataFrame | None, paper_rows: pd.DataFrame) -> str:
     )
 
 
-def ck_comparison(fits: Mapping[str, CKFit], paper: pd.DataFrame) -> Table:
-    """Table 2 beside flowup's fits (C in the paper's units)."""
+def ck_comparison(fits: Mapping[str, CKFit], paper: pd.DataFrame,
+                  mean_of: Mapping[str, Sequence[str]] | None = None) -> Table:
+    """Table 2 beside flowup's fits (C in the paper's units).
+
+    ``mean_of``: case -> the diagonal entries its mean fit averages, for the cases that
+    solved only some axes (:attr:`flowup.fit.CKFitSet.mean_of`); such a case is labelled
+    with them, since the paper's fit is the mean of all three.
+    """
+    partial = {c: tuple(m) for c, m in (mean_of or {}).items() if len(m) < 3}
     cols = (
         "case",
         f"C1 flowup [1e-3 {KU}]", f"C1 paper [1e-3 {KU}]", "C1 ratio",
@@ -251,15 +258,17 @@ def ck_comparison(fits: Mapping[str, CKFit], paper: pd.DataFrame) -> Table:
         c1, a1, c2, a2, e0 = fit.C1, fit.alpha1, fit.C2, fit.alpha2, fit.eta0
         r2, ci, n = fit.raw.r2, interval(fit.raw.exponent_ci), str(fit.raw.n)
         rows.append((
-            case,
+            f"{case} (mean of {', '.join(partial[case])})" if case in partial else case,
             fmt(c1 * 1e3, 4), fmt(rv("C1") * 1e3, 4), fmt(ratio(c1, rv("C1")), 3, "f"),
             fmt(a1, 3), ci, fmt(rv("alpha1"), 3), fmt(a1 - rv("alpha1"), 2, "f"),
             fmt(c2 * 1e7, 3), fmt(rv("C2") * 1e7, 3), fmt(ratio(c2, rv("C2")), 3, "f"),
             fmt(a2, 3), fmt(rv("alpha2"), 3), fmt(a2 - rv("alpha2"), 2, "f"),
             fmt(e0, 6, "f"), fmt(rv("eta0"), 6, "f"), fmt(r2, 3, "f"), n,
         ))
+    note = (" Cases labelled \"mean of ...\" solved only those axes (flow.axes): their fit "
+            "is of the mean of the solved entries, not of all three." if partial else "")
     return Table(cols, tuple(rows),
-                 "Table 2: K = C1 η^α1 and K = C2 (η/η0)^α2 (mean of the diagonal).")
+                 "Table 2: K = C1 η^α1 and K = C2 (η/η0)^α2 (mean of the diagonal)." + note)
 
 
 _BIOT_COLS = (("u_inf_mm", "‖u(·,3)‖∞ [mm]", 6), ("p_inf_kpa", "‖p(·,3)‖∞ [kPa]", 6),
@@ -445,6 +454,7 @@ def build_summary(
     figures: Sequence[str] = (),
     richardson: Mapping[str, pd.DataFrame] | None = None,
     comparison: Mapping[str, pd.DataFrame] | None = None,
+    mean_of: Mapping[str, Sequence[str]] | None = None,
 ) -> Document:
     """The whole summary document.
 
@@ -468,6 +478,8 @@ def build_summary(
         Case -> ``richardson/estimate.csv`` table of the cases with a Richardson study.
     comparison : mapping, optional
         Case -> ``comparison/table.csv`` of the cases with a conventions comparison.
+    mean_of : mapping, optional
+        Case -> the diagonal entries of its mean fit (:func:`ck_comparison`).
     """
     doc = Document("flowup results summary")
     doc.add(Para(
@@ -507,7 +519,7 @@ def build_summary(
             doc.add(case_comparison(table, paper_rows))
 
     doc.add(Heading(1, "Carman-Kozeny fits (Table 2)"))
-    doc.add(ck_comparison(fits, paper.ck))
+    doc.add(ck_comparison(fits, paper.ck, mean_of))
 
     if richardson:
         doc.add(Heading(1, "Discretization error of K (Richardson, two grids)"))
