@@ -153,6 +153,7 @@ $defs:
         uniqueItems: true
         items: {type: string, enum: [x, y, z]}
         default: [x, y, z]
+        description: "axes to solve; a subset is fitted on the mean of the solved diagonal entries (docs/fit.md)"
       viscosity: {type: number, exclusiveMinimum: 0, default: 1.0, description: "Pa s"}
       inflow_velocity: {type: number, exclusiveMinimum: 0, default: 1.0, description: "m/s, peak of the parabolic inflow"}
       tolerance: {type: number, exclusiveMinimum: 0, maximum: 1.0e-3, default: 1.0e-8,
