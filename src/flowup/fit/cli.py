@@ -94,7 +94,7 @@ def _human(rows: list[dict[str, Any]]) -> str:
         "reference snapshot when known); C in the units of the table's K."
     )
     for r in rows:
-        if len(r.get("mean_of", "xyz")) < 3:
+        if len(r["mean_of"]) < 3:
             lines.append(f"case {r['case'] or '-'}: K is the mean of "
                          f"{', '.join(r['mean_of'])} only (the axes solved).")
     return "\n".join(lines)

@@ -121,7 +121,9 @@ class StokesResult:
     method : str
         What produced the returned solution.
     n_unknowns : int
-        Velocity plus pressure unknowns.
+        Velocity plus pressure unknowns of the Krylov system (the decoupled velocity
+        unknowns that the assembly solves for exactly, :class:`flowup.flow.mac.Eliminated`,
+        not counted).
     peak_memory_mb : float
         Peak resident memory of the process during the solve [MB] (NaN if unmeasured).
     setup_seconds : float
