@@ -136,6 +136,25 @@ def test_config_overlays_layer_like_snakemake(tree, capsys):
     assert "cases.yaml + " in capsys.readouterr().out
 
 
+def test_the_run_config_in_results_is_the_default(tree, capsys, monkeypatch):
+    """results/config.yaml (the merged config the workflow writes, rule report_config)
+    comes before config/cases.yaml: a run made with an overlay is counted against it."""
+    from flowup.config import load_config, merge_config, run_config_text
+
+    merged = merge_config(load_config(tree / "config" / "cases.yaml"),
+                          {"run_cases": ["A"], "cases": {"A": {"flow": {"axes": ["x"]}}}})
+    (tree / "results" / "config.yaml").write_text(run_config_text(merged, "a run"))
+    monkeypatch.chdir(tree)
+    assert status.main(["results", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["config"].endswith("config.yaml") and "cases.yaml" not in data["config"]
+    assert data["cases"]["A"]["solves"]["expected"] == 3
+    assert data["cases"]["B"]["snapshots"]["expected"] == -1
+    # --config still overrides it
+    assert status.main(["results", "--json", "--config", "config/cases.yaml"]) == 0
+    assert json.loads(capsys.readouterr().out)["cases"]["A"]["solves"]["expected"] == 9
+
+
 def test_missing_results_dir(tmp_path, capsys):
     assert status.main([str(tmp_path / "nope")]) == 1
     assert "no such results directory" in capsys.readouterr().err

@@ -603,6 +603,36 @@ def merge_config(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def run_config_text(config: dict[str, Any], header: str = "") -> str:
+    """The merged config of a run as YAML (``results/config.yaml``): every layer of
+    ``--configfile`` and ``--config`` applied, so :func:`load_config` of the text gives the
+    cases the run resolved. ``header`` lines become comments at the top.
+
+    >>> text = run_config_text({"run_cases": ["A"], "cases": {"A": {"dem": {"seed": 1}}}},
+    ...                        "made by flowup")
+    >>> print(text)
+    # made by flowup
+    run_cases:
+    - A
+    cases:
+      A:
+        dem:
+          seed: 1
+    <BLANKLINE>
+    """
+    comment = "".join(f"# {line}\n" for line in header.splitlines())
+    return comment + yaml.safe_dump(_plain(config), sort_keys=False)
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with Snakemake's config mappings and sequences as plain dicts and lists."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="flowup validate",

@@ -468,7 +468,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("results", nargs="?", default="results", help="results directory")
     parser.add_argument("--config", action="append", default=None,
-                        help="cases.yaml for the expected counts (default: RESULTS/../config/"
+                        help="cases.yaml for the expected counts (default: RESULTS/config.yaml, "
+                        "the merged config the last run wrote, else RESULTS/../config/"
                         "cases.yaml, else ./config/cases.yaml); repeat it for overlays, "
                         "as for snakemake --configfile: --config config/cases.yaml --config "
                         "config/paper.yaml")
@@ -479,7 +480,10 @@ def main(argv: list[str] | None = None) -> int:
     if not results.is_dir():
         print(f"error: {results}: no such results directory", file=sys.stderr)
         return 1
-    default = next((p for p in (results.resolve().parent / "config" / "cases.yaml",
+    # the run's own merged config first (overlays and --config keys included), so that a
+    # run with config/paper.yaml or run_cases is counted against what it was asked to do
+    default = next((p for p in (results / "config.yaml",
+                                results.resolve().parent / "config" / "cases.yaml",
                                 Path("config") / "cases.yaml") if p.is_file()), None)
     config = [Path(p) for p in args.config] if args.config else default
     if args.config:

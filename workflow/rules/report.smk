@@ -98,8 +98,15 @@ def report_figure_targets():
     return t
 
 
+def run_config():
+    """The run's config without the sidecar switch: toggling `viewable` reruns nothing
+    (docs/artifacts.md)."""
+    return {k: v for k, v in config.items() if k != "viewable"}
+
+
 def report_targets():
-    return [f"{RESULTS}/summary.md", f"{RESULTS}/summary.html"] + report_figure_targets()
+    return ([f"{RESULTS}/summary.md", f"{RESULTS}/summary.html", f"{RESULTS}/config.yaml"]
+            + report_figure_targets())
 
 
 def _none_constraint(names):
@@ -265,6 +272,24 @@ rule report_biot_compare:
         "../scripts/report_biot_compare.py"
 
 
+rule report_config:
+    """results/config.yaml: the merged config of the run (every --configfile layer and
+    --config key), which `flowup status` reads for its expected counts."""
+    output:
+        f"{RESULTS}/config.yaml",
+    params:
+        # the text itself: a changed config rewrites the file (Snakemake's params trigger)
+        text=fcfg.run_config_text(
+            run_config(),
+            f"The merged config of the last run of this results directory (flowup "
+            f"{VERSION}, config hash {_config_hash(run_config())}).\n"
+            "flowup status reads it; edit config/cases.yaml, not this file."),
+    log:
+        f"{LOGS}/report/config.log",
+    script:
+        "../scripts/report_config.py"
+
+
 rule report_summary:
     input:
         paper_tables=PAPER_TABLES,
@@ -289,8 +314,7 @@ rule report_summary:
         richardson_cases=lambda w: richardson_cases(),
         comparison_cases=lambda w: comparison_cases(),
         paper=paper_reference_dir(),
-        # without the sidecar switch: toggling `viewable` reruns nothing (docs/artifacts.md)
-        config_hash=_config_hash({k: v for k, v in config.items() if k != "viewable"}),
+        config_hash=_config_hash(run_config()),
         profile=config.get("profile", ""),
         figures=lambda w: report_figure_targets(),
         version=VERSION,
