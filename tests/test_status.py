@@ -149,6 +149,8 @@ def test_the_run_config_in_results_is_the_default(tree, capsys, monkeypatch):
     data = json.loads(capsys.readouterr().out)
     assert data["config"].endswith("config.yaml") and "cases.yaml" not in data["config"]
     assert data["cases"]["A"]["solves"]["expected"] == 3
+    # the pore stage writes the domains of all three axes whatever the case solves
+    assert data["cases"]["A"]["domains"]["expected"] == 9
     assert data["cases"]["B"]["snapshots"]["expected"] == -1
     # --config still overrides it
     assert status.main(["results", "--json", "--config", "config/cases.yaml"]) == 0

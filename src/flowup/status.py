@@ -205,7 +205,8 @@ def case_status(
         n_axes = len(axes or ())
         st.snapshots.expected = len(snaps)
         st.geometries.expected = len(snaps)
-        st.domains.expected = len(snaps) * n_axes
+        # rule pore_geometry writes the domain of every axis, solved or not
+        st.domains.expected = len(snaps) * 3
         st.solves.expected = len(snaps) * n_axes
         st.conductivities.expected = len(snaps)
 
