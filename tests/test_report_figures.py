@@ -167,7 +167,8 @@ def test_report_rules_build_a_dag(tmp_path):
         S.write_biot(res / "biot" / "cases" / f"{case}.h5", M=4)
     snakemake = Path(sys.executable).with_name("snakemake")
     rules = ["report_case_figures", "report_overview", "report_removal", "report_ck",
-             "report_geometry", "report_biot_profiles", "report_biot_compare", "report_summary"]
+             "report_geometry", "report_biot_profiles", "report_biot_compare", "report_summary",
+             "report_config"]
     out = subprocess.run(
         [str(snakemake), "-n", "--nolock", "--allowed-rules", *rules],
         cwd=work, capture_output=True, text=True, timeout=120,
@@ -181,4 +182,4 @@ def test_report_rules_build_a_dag(tmp_path):
             counts[parts[0]] = int(parts[1])
     assert counts == {"report_case_figures": 2, "report_overview": 1, "report_removal": 1,
                       "report_ck": 2, "report_geometry": 2, "report_biot_profiles": 9,
-                      "report_biot_compare": 4, "report_summary": 1}, text
+                      "report_biot_compare": 4, "report_summary": 1, "report_config": 1}, text
