@@ -28,10 +28,12 @@ from flowup.dem.snapshot import read_snapshot  # noqa: E402
 from flowup.flow import solve_stokes  # noqa: E402
 from flowup.flow.cutcell import (  # noqa: E402
     APERTURE_MIN,
+    FACE_WEIGHTS,
     PHI_MIN,
     SAMPLES,
     boundary_options,
 )
+from flowup.flow.mac import SURFACE_SCHEMES  # noqa: E402
 from flowup.flow.memory import PeakRSS  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
@@ -56,12 +58,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--phi-min", type=float, default=PHI_MIN, help="cutcell phi_min")
     ap.add_argument("--aperture-min", type=float, default=APERTURE_MIN,
                     help="cutcell aperture_min")
+    ap.add_argument("--surface-scheme", choices=["auto", *SURFACE_SCHEMES], default="auto",
+                    help="sub-voxel walls in the viscous rows (default: Shortley-Weller "
+                    "for cutcell, Gibou for subvoxel; flowup.flow.mac.SURFACE_SCHEMES)")
+    ap.add_argument("--face-weights", choices=list(FACE_WEIGHTS), default="midpoint",
+                    help="cutcell flux weights (flowup.flow.cutcell.FACE_WEIGHTS)")
     args = ap.parse_args(argv)
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]
     d_mean = 2 * float(np.mean(snap.radii))
     print(f"{args.snapshot}: {snap.radii.size} spheres, mean diameter {d_mean:.4g} m, "
-          f"axis {args.axis}", flush=True)
+          f"axis {args.axis}, surface scheme {args.surface_scheme}", flush=True)
     print(f"{'N':>4} {'vox/d':>6} {'boundary':>9} {'K_ii [m^2/(Pa s)]':>18} {'dK':>8} "
           f"{'it':>4} {'wall s':>7} {'CPU s':>7} {'peak MB':>8} {'+MB':>7}", flush=True)
     ks: dict[str, list[tuple[float, float]]] = {b: [] for b in args.boundaries}
@@ -88,9 +95,12 @@ def main(argv: list[str] | None = None) -> int:
                                          dom.fluid.shape, axis=axis,
                                          pad_cells=dom.pad_cells)
             cut_options = ({"samples": args.samples, "phi_min": args.phi_min,
-                            "aperture_min": args.aperture_min}
+                            "aperture_min": args.aperture_min,
+                            "face_weights": args.face_weights}
                            if boundary == "cutcell" else {})
             fluid, opts = boundary_options(boundary, dom.fluid, surface, **cut_options)
+            if surface is not None:
+                opts["surface_scheme"] = args.surface_scheme
             res = solve_stokes(fluid, axis, voxel_size=h, **opts)
             secs, cpu = time.perf_counter() - t0, time.process_time() - c0
             if not res.converged:

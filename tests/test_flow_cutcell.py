@@ -15,7 +15,7 @@ from test_flow_subvoxel import ZICK_HOMSY_SC, pipe_error, random_spheres, sc_err
 
 from flowup.config import ConfigError, load_config, resolve_cases
 from flowup.flow import mac, permeability_periodic, solve_periodic, solve_stokes
-from flowup.flow.cutcell import CutCells, cut_cells, sampled_fraction
+from flowup.flow.cutcell import FACE_WEIGHTS, CutCells, cut_cells, sampled_fraction
 from flowup.flow.geometries import PipeSurface, grid_shifts
 from flowup.flow.subvoxel import SphereSurface, sphere_fluid
 
@@ -75,21 +75,47 @@ def test_open_faces_everywhere_is_the_plain_assembly():
             assert abs(x - y).max() == 0
 
 
-def test_cutcell_system_is_symmetric_and_weighs_the_divergence_by_apertures():
+@pytest.mark.parametrize("weights", list(FACE_WEIGHTS))
+def test_cutcell_system_is_symmetric_and_weighs_the_divergence(weights):
     c, r = random_spheres(30, 16.0, 5)
     surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
-    cut = cut_cells(surf)
+    cut = cut_cells(surf, face_weights=weights)
     system = mac.assemble(cut.fluid, None, surface=surf, apertures=cut.open_apertures())
     K = system.to_csr()
     assert abs(K - K.T).max() < 1e-12
-    # every G row is -a, +a (unit face area) with a the aperture of the row's face
+    # every G row is -w, +w (unit face area) with w the flux weight of the row's face:
+    # its aperture ("aperture") or 1 ("midpoint")
     g = abs(system.G.tocsr())
     np.testing.assert_allclose(g.max(axis=1).toarray().ravel(), system.aperture,
                                rtol=1e-6)
-    assert system.aperture.min() >= cut.aperture_min
+    if weights == "aperture":
+        assert system.aperture.min() >= cut.aperture_min and system.aperture.min() < 0.5
+    else:
+        assert np.all(system.aperture == 1.0)
+    with pytest.raises(ValueError, match="face_weights"):
+        cut_cells(surf, face_weights="area")
     # more pressure cells than the rule-I mask: cells whose centre is solid
     assert system.n_p > mac.assemble(sphere_fluid(c, r, (16, 16, 16), periodic=True),
                                      None).n_p
+
+
+def test_surface_scheme_auto_is_shortley_weller_with_cut_cells_only():
+    c, r = random_spheres(20, 12.0, 3)
+    surf = SphereSurface(c, r, (12, 12, 12), periodic=True)
+    cut = cut_cells(surf)
+    aps = cut.open_apertures()
+    rule_one = sphere_fluid(c, r, (12, 12, 12), periodic=True)
+    for fluid, apertures, same in ((cut.fluid, aps, "shortley-weller"),
+                                   (rule_one, None, "gibou")):
+        auto = mac.assemble(fluid, None, surface=surf, apertures=apertures)
+        other = ({"gibou", "shortley-weller"} - {same}).pop()
+        for scheme, equal in ((same, True), (other, False)):
+            ref = mac.assemble(fluid, None, surface=surf, apertures=apertures,
+                               surface_scheme=scheme)
+            diffs = [abs(x - y).max() for x, y in zip(auto.A, ref.A, strict=True)]
+            assert (max(diffs) == 0) == equal
+    with pytest.raises(ValueError, match="surface_scheme"):
+        mac.assemble(rule_one, None, surface=surf, surface_scheme="linear")
 
 
 def test_inflow_flux_is_conserved_through_every_cross_section():
@@ -169,9 +195,9 @@ def test_cut_fluid_mask_is_required():
     assert isinstance(cut, CutCells) and cut.fluid.sum() > 0
 
 
-def cut_pipe_error(radius: float) -> float:
+def cut_pipe_error(radius: float, offset=(0.17, -0.11)) -> float:
     n = int(np.ceil(2 * radius)) + 2
-    ps = PipeSurface((2, n, n), radius, n / 2 + 0.17, n / 2 - 0.11)
+    ps = PipeSurface((2, n, n), radius, n / 2 + offset[0], n / 2 + offset[1])
     cut = ps.cut_cells()
     r = solve_periodic(cut.fluid, 0, surface=ps, cut=cut)
     assert r.converged
@@ -179,14 +205,18 @@ def cut_pipe_error(radius: float) -> float:
 
 
 def test_pipe_poiseuille_cutcell_second_order():
-    """Measured (docs/flow.md): cutcell -0.52 %, -0.41 %, -0.18 %, -0.01 %, -0.02 %,
-    +0.01 % at R = 3.3 .. 18.7 cells; subvoxel +3.2 % .. +0.12 % (order 1.9)."""
-    radii = np.array([3.3, 4.7, 6.6, 9.4])
-    err = np.array([cut_pipe_error(R) for R in radii])
-    order = -np.polyfit(np.log(radii), np.log(np.abs(err)), 1)[0]
+    """The pipe axis at 4 sub-voxel offsets per radius (the error at one offset wobbles
+    with where the wall falls between the nodes): the RMS error falls at order ~2
+    (measured over 8 offsets: RMS 0.36 / 0.23 / 0.14 / 0.033 / 0.025 % at R = 3.3 ..
+    13.2 cells, fitted order 2.1, docs/flow.md); subvoxel: +3.2 % at R = 3.3."""
+    radii = np.array([3.3, 4.7, 6.6, 9.4, 13.2])
+    offsets = grid_shifts(4)[:, 1:]
+    rms = np.array([np.sqrt(np.mean([cut_pipe_error(R, o) ** 2 for o in offsets]))
+                    for R in radii])
+    order = -np.polyfit(np.log(radii), np.log(rms), 1)[0]
     assert order > 1.5
-    assert abs(err[-1]) < 1e-3
-    assert abs(err[0]) < 0.5 * abs(pipe_error(radii[0], True))
+    assert rms[-1] < 5e-4
+    assert rms[0] < 0.25 * abs(pipe_error(radii[0], True))
 
 
 def sc_error_cut(n: int, c: float, shift=(0.0, 0.0, 0.0)) -> float:
@@ -201,13 +231,14 @@ def sc_error_cut(n: int, c: float, shift=(0.0, 0.0, 0.0)) -> float:
 
 @pytest.mark.parametrize("n", [12, 16])
 def test_simple_cubic_array_cutcell_vs_zick_homsy(n):
-    """Measured (docs/flow.md): cutcell at 12 cells +0.8 % .. +4.1 % (c = 0.027 and
-    0.343 above 3 %), at 16 cells +1.0 % .. +2.1 %; subvoxel up to 4.8 % / 3.6 %."""
+    """Sphere on a grid node. Measured (docs/flow.md): cutcell at 12 cells within 1.9 %
+    for every c (the largest at c = 0.027), at 16 cells within 0.8 %; subvoxel up to
+    4.8 % / 3.6 %. The former cut-cell scheme (Gibou walls, aperture-weighted fluxes)
+    reached 4.1 % at 12 cells."""
     cs = list(ZICK_HOMSY_SC)
     cc = np.array([sc_error_cut(n, c) for c in cs])
-    assert np.abs(cc).max() < (0.045 if n == 12 else 0.025)
-    if n == 16:
-        assert np.abs(cc).max() < np.abs([sc_error(n, c, "subvoxel") for c in cs]).max()
+    assert np.abs(cc).max() < (0.025 if n == 12 else 0.012)
+    assert np.abs(cc).max() < 0.5 * np.abs([sc_error(n, c, "subvoxel") for c in cs]).max()
 
 
 def test_config_cutcell_needs_eq19():
@@ -236,24 +267,25 @@ def bcc_kappa_cut(n: int, c: float) -> float:
 @pytest.mark.slow
 @pytest.mark.parametrize("c", [0.1, 0.5])
 def test_bcc_array_cutcell_self_convergence(c):
-    """cutcell at 16 and 24 cells against cutcell at 48 (measured +1.0 / +0.4 % at c =
-    0.1, +1.8 / +0.7 % at c = 0.5), the error falling; at 48 cells within 1 % of
-    subvoxel (measured +0.2 %, +0.7 %)."""
+    """cutcell at 12, 16 and 24 cells against cutcell at 48 (measured +0.65 / +0.07 /
+    -0.03 % at c = 0.1, +0.18 / -0.17 / -0.33 % at c = 0.5: within the 48-cell value's
+    own error), and at 48 cells within 0.5 % of subvoxel (measured 0.00 %, +0.31 %)."""
     from test_flow_subvoxel import bcc_kappa
 
     ref = bcc_kappa_cut(48, c)
-    assert abs(ref / bcc_kappa(48, c, "subvoxel") - 1) < 0.01
-    e16, e24 = (abs(bcc_kappa_cut(n, c) / ref - 1) for n in (16, 24))
-    assert e16 < 0.025 and e24 < 0.6 * e16
+    assert abs(ref / bcc_kappa(48, c, "subvoxel") - 1) < 0.005
+    for n in (12, 16, 24):
+        assert abs(bcc_kappa_cut(n, c) / ref - 1) < 0.01
 
 
 @pytest.mark.slow
-def test_simple_cubic_cutcell_any_placement_16_cells():
+@pytest.mark.parametrize("n", [12, 16])
+def test_simple_cubic_cutcell_any_placement(n):
     """The sphere moved off the grid node by sub-voxel shifts (the reference K does not
-    depend on where it sits): at 16 cells per period cutcell is within 3 % of Zick &
-    Homsy for every c and each of 8 shifts (measured at most 2.7 %, docs/flow.md; here
-    the three densest arrays, where subvoxel reaches 4.0 % and staircase 8.9 %, and 4
-    shifts, to keep the test short)."""
-    worst = max(abs(sc_error_cut(16, c, shift)) for c in (0.216, 0.343, 0.45)
+    depend on where it sits): cutcell is within 3 % of Zick & Homsy for every c >= 0.1
+    and each of 8 shifts at 12 and 16 cells per period (measured at most 1.55 % / 0.82 %,
+    docs/flow.md); here the three densest arrays, where subvoxel reaches 5.4 / 7.1 % at
+    12 cells and staircase 38 %, and 4 shifts, to keep the test short."""
+    worst = max(abs(sc_error_cut(n, c, shift)) for c in (0.216, 0.343, 0.45)
                 for shift in grid_shifts(4))
-    assert worst < 0.03
+    assert worst < (0.02 if n == 12 else 0.01)

@@ -79,15 +79,49 @@ def test_subvoxel_blocks_stay_symmetric_positive_definite():
     c, r = random_spheres(40, 16.0, 5)
     fluid = sphere_fluid(c, r, (16, 16, 16), periodic=True)
     surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
-    system = mac.assemble(fluid, None, surface=surf, eliminate=False)
     ref = mac.assemble(fluid, None, eliminate=False)
-    for a, a0 in zip(system.A, ref.A, strict=True):
-        assert abs(a - a.T).max() < 1e-12
-        assert np.all(a.diagonal() > 0)
-        # only the diagonal and removed couplings differ from the staircase assembly
-        off = (a - sp_diag(a)) - (a0 - sp_diag(a0))
-        assert np.all(off.data >= -1e-12)
-        assert np.linalg.eigvalsh(a.toarray()).min() > 0
+    for scheme in mac.SURFACE_SCHEMES:
+        system = mac.assemble(fluid, None, surface=surf, eliminate=False,
+                              surface_scheme=scheme)
+        for a, a0 in zip(system.A, ref.A, strict=True):
+            assert abs(a - a.T).max() < 1e-12
+            assert np.all(a.diagonal() > 0)
+            off = (a - sp_diag(a)) - (a0 - sp_diag(a0))
+            if scheme == "gibou":
+                # only the diagonal and removed couplings differ from the staircase
+                assert np.all(off.data >= -1e-12)
+            else:
+                # the couplings stay negative (an M-matrix) and some grow near walls
+                assert np.all((a - sp_diag(a)).data <= 1e-12) and off.data.min() < -0.01
+            assert np.linalg.eigvalsh(a.toarray()).min() > 0
+
+
+def test_shortley_weller_is_exact_across_a_narrow_slit():
+    """A slit of width 1.58 cells off the grid (two velocity nodes across it, each 0.29
+    cells from a wall): the symmetrised Shortley-Weller rows give the parabolic profile
+    at the nodes exactly; the bare Gibou diagonal gives 0.29 instead of 0.187 (+55 %)."""
+    lo, width = 2.21, 1.58
+
+    class Slit:
+        def theta(self, d, e, sign, gshape):
+            out = np.full(gshape, 1.5)
+            if e == 1:
+                y = np.broadcast_to((np.arange(gshape[1]) + 0.5)[None, :, None], gshape)
+                dist = np.abs((lo + width if sign > 0 else lo) - y)
+                out = np.where((y > lo) & (y < lo + width) & (dist < 1.5), dist, out)
+            return np.clip(out, 0.05, 1.5)
+
+    fluid = np.zeros((2, 6, 2), dtype=bool)
+    fluid[:, 2:4, :] = True  # the cells whose centres (y = 2.5, 3.5) lie in the slit
+    y = np.array([2.5, 3.5]) - lo
+    exact = y * (width - y) / 2  # unit body force along x, viscosity 1
+    u = {}
+    for scheme in mac.SURFACE_SCHEMES:
+        r = solve_periodic(fluid, 0, surface=Slit(), surface_scheme=scheme)
+        assert r.converged
+        u[scheme] = r.velocity[0][0, 2:4, 0]
+    np.testing.assert_allclose(u["shortley-weller"], exact, rtol=1e-8)
+    np.testing.assert_allclose(u["gibou"] / exact, 0.29 / exact, rtol=1e-8)
 
 
 def sp_diag(a):

@@ -33,7 +33,7 @@ def _csv(path, rows):
 def test_csv_simple_cubic_periodic_matches_zick_homsy(tmp_path, capsys):
     """Unit cell 2e-3 (any length unit): K in unit^2 per viscosity; subvoxel within
     1.5 % of Zick & Homsy at 16 cells per period (measured +0.9 %), staircase -3.2 %,
-    cutcell +1.4 % (docs/flow.md)."""
+    cutcell +0.26 % (docs/flow.md)."""
     L = 2e-3
     a = (3 * 0.216 / (4 * np.pi)) ** (1 / 3) * L
     f = _csv(tmp_path / "sc.csv", [(L / 2, L / 2, L / 2, a)])
@@ -47,7 +47,7 @@ def test_csv_simple_cubic_periodic_matches_zick_homsy(tmp_path, capsys):
         ks[b] = out["K"][0][0]
     assert ks["subvoxel"] / exact - 1 == pytest.approx(0.009, abs=0.005)
     assert abs(ks["subvoxel"] / exact - 1) < abs(ks["staircase"] / exact - 1)
-    assert ks["cutcell"] / exact - 1 == pytest.approx(0.014, abs=0.005)
+    assert ks["cutcell"] / exact - 1 == pytest.approx(0.0026, abs=0.003)
 
 
 def test_periodic_spheres_wrap_around_the_faces(tmp_path, capsys):

@@ -6,23 +6,38 @@ cell whose centre lies inside a sphere is closed even if most of it is fluid, so
 throats that are open between the true spheres are shut on coarse grids. The cut-cell
 variant takes the geometry of the continuity equation from the spheres as well:
 
-* **fractions** (:func:`cut_fractions`): the fluid volume fraction ``phi`` of every cell
+* **fractions** (:func:`cut_cells`): the fluid volume fraction ``phi`` of every cell
   and the fluid area fraction (aperture) ``a`` of every face, by sampling ``s^3`` points
   per cell and ``s^2`` per face (midpoint rule on a regular sub-grid, exact spheres,
   clipped to the sample box as in :class:`~flowup.flow.subvoxel.SphereSurface`);
 * **pressure unknowns** in every cell with ``phi >= phi_min``, face-connected through
   faces with ``a >= a_min`` (to the outlet in inflow mode);
-* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells; the
-  unknown is the mean velocity over the fluid part of the face, its flux ``a u``;
-* **continuity** is the balance of the aperture-weighted fluxes, ``sum a (u_hi - u_lo)``;
-  the gradient is its negative transpose (``a (p_hi - p_lo)`` in the momentum row), so
-  the saddle-point matrix stays symmetric and the block preconditioner applies (its
-  Schur approximation uses ``a^2 W``);
-* the **viscous rows** are those of ``subvoxel`` (Gibou et al. 2002 ``1/theta`` walls);
-  the body force of a periodic cell acts on the fluid part of the face, ``a f``;
-* the returned face velocity is the superficial one, ``a u`` (flux per face area), so
-  the flux through a cross-section, the periodic mean velocity and the Darcy upscaling
+* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells;
+  the unknown is the velocity at the face centre and its flux through the face is the
+  midpoint rule, ``u`` per unit face area (``face_weights = "midpoint"``, default), so
+  the apertures only decide which faces and cells exist;
+* **continuity** is the balance of those fluxes, ``sum w (u_hi - u_lo)`` with the face
+  weights ``w`` (1, or the aperture ``a`` with ``face_weights = "aperture"``); the
+  gradient is its negative transpose, so the saddle-point matrix stays symmetric and the
+  block preconditioner applies (its Schur approximation uses ``w^2 W``);
+* the **viscous rows** have the sub-voxel walls of ``subvoxel`` (the distance ``theta``
+  to the true surface) in the symmetrised Shortley-Weller form
+  (``flowup.flow.mac.assemble``, ``surface_scheme``): the couplings of each direction
+  are scaled by the half-sum of the row's two neighbour distances, which is exact for a
+  parabolic profile across a gap one or two nodes wide, where the bare Gibou ``1/theta``
+  diagonal of ``subvoxel`` overestimates the velocity by up to ``1/theta``;
+* the body force of a periodic cell is ``w f`` on every face;
+* the returned face velocity is the flux per face area, ``w u`` (superficial), so the
+  flux through a cross-section, the periodic mean velocity and the Darcy upscaling
   (:mod:`flowup.upscale`) need no change.
+
+The two choices go together (docs/flow.md, "Cut-cell continuity"): Gibou walls with
+aperture weights (the former scheme, ``surface_scheme="gibou"``,
+``face_weights="aperture"``) had two errors of opposite sign that partly cancelled
+(Zick & Homsy at 12 cells up to 4.5 %); Shortley-Weller walls with midpoint fluxes are
+within 1.9 % there. Each half alone is worse: Gibou walls with midpoint fluxes reach
+8.8 % on those arrays, Shortley-Weller walls with aperture weights give 35 % less K on
+the DEM packing at 4.5 cells per diameter.
 
 Coordinates are in voxel units as in :mod:`flowup.flow.subvoxel`.
 """
@@ -39,6 +54,12 @@ SAMPLES = 4
 PHI_MIN = 0.1
 #: default smallest face aperture that carries a velocity unknown
 APERTURE_MIN = 0.05
+
+#: how an open face's velocity enters its flux (the divergence and gradient weights)
+FACE_WEIGHTS: dict[str, str] = {
+    "aperture": "a u: the unknown is the mean velocity over the fluid part of the face",
+    "midpoint": "u: the unknown is the velocity at the face centre (midpoint rule)",
+}
 
 _CHUNK = 1 << 19
 
@@ -57,12 +78,20 @@ class CutCells:
     phi_min, aperture_min : float
         Thresholds: cells with ``volume >= phi_min`` carry pressure, faces with
         ``aperture >= aperture_min`` velocity.
+    face_weights : str
+        Weight of an open face's velocity in its flux (:data:`FACE_WEIGHTS`).
     """
 
     volume: np.ndarray
     apertures: tuple[np.ndarray, np.ndarray, np.ndarray]
     phi_min: float = PHI_MIN
     aperture_min: float = APERTURE_MIN
+    face_weights: str = "midpoint"
+
+    def __post_init__(self) -> None:
+        if self.face_weights not in FACE_WEIGHTS:
+            raise ValueError(f"unknown face_weights {self.face_weights!r}; choose from "
+                             f"{list(FACE_WEIGHTS)}")
 
     @property
     def fluid(self) -> np.ndarray:
@@ -70,13 +99,16 @@ class CutCells:
         return self.volume >= self.phi_min
 
     def open_apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Apertures with the faces below ``aperture_min`` set to 0."""
-        return tuple(np.where(a >= self.aperture_min, a, 0.0).astype(np.float32)
-                     for a in self.apertures)  # type: ignore[return-value]
+        """Flux weights of the faces: 0 below ``aperture_min``, else the aperture
+        (``face_weights = "aperture"``) or 1 (``"midpoint"``)."""
+        keep_area = self.face_weights == "aperture"
+        return tuple(np.where(a >= self.aperture_min, a if keep_area else 1.0, 0.0)
+                     .astype(np.float32) for a in self.apertures)  # type: ignore[return-value]
 
 
 def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
-              aperture_min: float = APERTURE_MIN) -> CutCells:
+              aperture_min: float = APERTURE_MIN, face_weights: str = "midpoint",
+              ) -> CutCells:
     """Cell and face fluid fractions of a :class:`~flowup.flow.subvoxel.SphereSurface`.
 
     Parameters
@@ -85,8 +117,8 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
         Spheres in the voxel coordinates of the grid (periodic or clipped to a box).
     samples : int
         Sub-samples per cell edge (``samples^3`` per cell, ``samples^2`` per face).
-    phi_min, aperture_min : float
-        Thresholds of :class:`CutCells`.
+    phi_min, aperture_min, face_weights
+        As in :class:`CutCells`.
 
     Returns
     -------
@@ -109,7 +141,7 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
             gshape[d] += 1
         aps.append(sampled_fraction(surface.centres, surface.radii, tuple(gshape), d,
                                     samples, **kw))
-    return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min))
+    return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min), face_weights)
 
 
 def boundary_options(boundary: str, fluid: np.ndarray, surface=None,

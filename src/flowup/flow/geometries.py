@@ -147,7 +147,7 @@ class PipeSurface:
         return np.broadcast_to(out, gshape).astype(np.float32)
 
     def cut_cells(self, samples: int = 4, phi_min: float = 0.1,
-                  aperture_min: float = 0.05):
+                  aperture_min: float = 0.05, face_weights: str = "midpoint"):
         """Sampled fluid fractions of the cells and faces inside the pipe, as
         :func:`flowup.flow.cutcell.cut_cells` gives them for spheres (periodic cell:
         ``n_d`` faces along ``d``)."""
@@ -168,7 +168,7 @@ class PipeSurface:
         volume = np.broadcast_to(cross, self.shape).astype(np.float32)
         aps = tuple(np.broadcast_to(a, self.shape).astype(np.float32)
                     for a in (cross, on_y, on_z))
-        return CutCells(volume, aps, phi_min, aperture_min)
+        return CutCells(volume, aps, phi_min, aperture_min, face_weights)
 
 
 def grid_shifts(count: int) -> np.ndarray:

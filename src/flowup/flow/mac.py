@@ -78,6 +78,14 @@ WALL_TREATMENTS: dict[str, tuple[float, float]] = {
     "zero": (0.0, 0.0),  # zero at the neighbouring face (first order, for comparison)
 }
 
+#: how sub-voxel surface walls enter the viscous rows (:func:`assemble`, docs/flow.md)
+SURFACE_SCHEMES: dict[str, str] = {
+    "gibou": "Gibou et al. (2002): the diagonal gains 1/theta, nothing else changes "
+             "(flow.boundary: subvoxel)",
+    "shortley-weller": "the 1/theta diagonal and every coupling scaled by the neighbour "
+                       "distances (symmetrised Shortley-Weller; flow.boundary: cutcell)",
+}
+
 _IDX = np.int64
 
 
@@ -495,6 +503,7 @@ def assemble(
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
     apertures: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     eliminate: bool = True,
+    surface_scheme: str = "auto",
 ) -> MacSystem:
     """Assemble the dimensionless MAC Stokes system.
 
@@ -512,9 +521,10 @@ def assemble(
         Sub-voxel no-slip (:class:`flowup.flow.subvoxel.SphereSurface`): for a velocity
         unknown whose stencil neighbour along ``sign * e_e`` is a wall, solid or corner
         face, the wall sits at ``theta`` cells and the diagonal gains ``1/theta``
-        (Gibou et al. 2002) instead of the staircase coefficient. ``theta(d, e, sign,
-        gshape)`` returns an array of the face-node shape ``gshape``. Domain-boundary
-        walls, the inlet and the outlet keep their treatment.
+        (Gibou et al. 2002) instead of the staircase coefficient, with the couplings
+        rescaled as ``surface_scheme`` says. ``theta(d, e, sign, gshape)`` returns an
+        array of the face-node shape ``gshape``. Domain-boundary walls, the inlet and
+        the outlet keep their treatment.
     spacing : tuple of 3 float
         Cell edges ``(r_x, r_y, r_z)`` in units of the reference length (anisotropic
         cells; :func:`spacing_ratios`), with ``r_x r_y r_z = 1`` so that every cell has
@@ -530,6 +540,17 @@ def assemble(
     eliminate : bool
         Take the decoupled velocity unknowns out of the system exactly
         (:class:`Eliminated`; default). False: keep every face unknown.
+    surface_scheme : str
+        How the ``surface`` walls enter the viscous rows: a key of
+        :data:`SURFACE_SCHEMES`, or ``"auto"`` (default): ``"shortley-weller"`` with
+        ``apertures`` (cut cells), ``"gibou"`` without (subvoxel), the pairs measured in
+        docs/flow.md. ``"gibou"``: the diagonal gains ``1/theta``. ``"shortley-weller"``:
+        the same, and along every direction ``e`` the row's couplings are divided by the
+        half-sum ``L_e = (t_- + t_+)/2`` of its two neighbour distances (``theta`` at a
+        surface wall, 1 otherwise), an off-diagonal one by ``sqrt(L_e L_e')`` of its two
+        rows so that the matrix stays symmetric: exact for a parabolic profile across a
+        gap one or two nodes wide, where ``"gibou"`` overestimates the velocity by up to
+        ``1/theta``.
 
     Returns
     -------
@@ -543,6 +564,12 @@ def assemble(
             f"unknown wall_treatment {wall_treatment!r}; choose from {sorted(WALL_TREATMENTS)}"
         )
     g_full, g_corner = WALL_TREATMENTS[wall_treatment]
+    if surface_scheme == "auto":
+        surface_scheme = "gibou" if apertures is None else "shortley-weller"
+    if surface_scheme not in SURFACE_SCHEMES:
+        raise ValueError(f"unknown surface_scheme {surface_scheme!r}; choose from "
+                         f"{['auto', *SURFACE_SCHEMES]}")
+    scale_by_length = surface is not None and surface_scheme == "shortley-weller"
     rs = tuple(float(r) for r in spacing)
     if len(rs) != 3 or not all(np.isfinite(r) and r > 0 for r in rs):
         raise ValueError(f"spacing must be 3 positive numbers, got {spacing!r}")
@@ -687,6 +714,10 @@ def assemble(
         for e in range(3):
             ce = coup[e]
             diag_out = diag
+            diag_e = np.zeros(nu)  # the diagonal part of direction e
+            rhs_e = np.zeros(nu)  # its inlet (Dirichlet) part
+            # neighbour distance along -e and +e: theta at a surface wall, 1 otherwise
+            dist_e = {-1: np.ones(nu), 1: np.ones(nu)}
             for s_ in (-1, 1):
                 diag = np.zeros(nu)  # this neighbour's diagonal part, scaled by ce below
                 theta = None if surface is None else surface.theta(d, e, s_, gshape)
@@ -728,9 +759,11 @@ def assemble(
                         diag += wall & ~ins
                         diag[ins] += 1.0 / tw
                         diag[cut] += 1.0 / th[cut]
+                        dist_e[s_][ins] = tw
+                        dist_e[s_][cut] = th[cut]
                     if ud_flat is not None and s_ == -1:
                         hit = np.flatnonzero(wall)
-                        rhs[hit] += ce * ud_flat[nbflat[hit]]
+                        rhs_e[hit] += ce * ud_flat[nbflat[hit]]
                 else:
                     val = -w
                     diag += np.where(has, w, 0.0)
@@ -747,12 +780,25 @@ def assemble(
                     if theta is not None:
                         coef = 1.0 / th[miss]
                         diag[cut] += w[cut] / th[cut]
+                        dist_e[s_][miss] = th[miss]
+                        dist_e[s_][cut] = th[cut]
                     diag[miss] += w[miss] * coef
                     if coef_out:
                         diag += np.where(outside, w * coef_out, 0.0)
                 slots_c[(e, s_)] = col
                 slots_v[(e, s_)] = np.where(has, ce * val, 0.0)
-                diag_out += ce * diag
+                diag_e += ce * diag
+            if scale_by_length:
+                # Shortley-Weller along e, symmetrised (surface_scheme above)
+                length = 0.5 * (dist_e[-1] + dist_e[1])
+                diag_e /= length
+                rhs_e /= np.sqrt(length)
+                for s_ in (-1, 1):
+                    col, val = slots_c[(e, s_)], slots_v[(e, s_)]
+                    m = col >= 0
+                    val[m] /= np.sqrt(length[m] * length[col[m]])
+            diag_out += diag_e
+            rhs += rhs_e
             diag = diag_out
         # CSR rows straight from the 7 stencil slots (columns ascending in inflow mode)
         order = [(0, -1), (1, -1), (2, -1), None, (2, 1), (1, 1), (0, 1)]
@@ -909,8 +955,8 @@ def unpack(system: MacSystem, x: np.ndarray, direction: int | None = None,
     """Grid arrays from a solution vector: pressure (NaN off the active cells) and the
     three staggered velocity arrays (Dirichlet inflow included, zero on wall faces).
 
-    With cut-cell apertures the velocity is the superficial face velocity (aperture times
-    the unknown, i.e. the flux per face area). Eliminated unknowns
+    With cut-cell apertures the velocity is the superficial face velocity (the face's
+    flux weight times the unknown, i.e. the flux per face area). Eliminated unknowns
     (:class:`Eliminated`) are recovered from the pressure; in periodic mode that
     needs the body-force ``direction`` of the solve (:func:`periodic_rhs`)."""
     shape = system.shape

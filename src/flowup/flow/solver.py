@@ -42,6 +42,9 @@ SOLVER_DEFAULTS: dict = {
     # and left out of the Krylov system (mac.eliminate_decoupled): same solution, fewer
     # unknowns (13 % of the cut-cell velocity unknowns at 200^3)
     "eliminate": True,
+    # sub-voxel walls in the viscous rows (mac.SURFACE_SCHEMES; "auto": Shortley-Weller
+    # with cut cells, Gibou without; docs/flow.md)
+    "surface_scheme": "auto",
     "log_every": 10,  # log the Krylov residual every this many iterations
     "fused_matvec": True,  # saddle-point product without temporaries (False: MacSystem's)
 }
@@ -523,6 +526,7 @@ def solve_stokes(
         system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"],
                               apertures=_apertures(f, opts["cut"]),
                               eliminate=opts["eliminate"],
+                              surface_scheme=opts["surface_scheme"],
                               spacing=rs)
         t_asm = time.perf_counter() - t
         if log is not None:
@@ -635,6 +639,7 @@ def solve_periodic(
         system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
                               apertures=_apertures(f, opts["cut"]),
                               eliminate=opts["eliminate"],
+                              surface_scheme=opts["surface_scheme"],
                               spacing=mac.spacing_ratios(voxel_size)[1])
         t_asm = time.perf_counter() - t0
         out, _ = _solve_system(system, mac.periodic_rhs(system, axis), tol, opts, pre, log)
@@ -706,6 +711,7 @@ def permeability_periodic(
                 system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
                                       apertures=_apertures(f, opts["cut"]),
                                       eliminate=opts["eliminate"],
+                                      surface_scheme=opts["surface_scheme"],
                                       spacing=mac.spacing_ratios(voxel_size)[1])
             if log is not None:
                 log(f"periodic solve, body force along axis {j}")
