@@ -29,6 +29,9 @@ Choices (measured, see docs/flow.md, "Sub-voxel boundary"):
   wall at their own ``theta`` (the matrix stays symmetric); a node inside a sphere gets
   ``theta_min`` in every direction.
 * Pressure cells and continuity stay on the rule-I (cell-centre) mask.
+* :mod:`flowup.flow.cutcell` uses the same ``theta`` in the symmetrised Shortley-Weller
+  rows (``flowup.flow.mac.assemble``, ``surface_scheme``); here they would lower the
+  packing K at coarse grids further (docs/flow.md), so ``subvoxel`` keeps Gibou's.
 * The spheres are clipped to the box ``box_lo .. box_hi`` (for inflow domains the pad
   layers before the inlet carry no solid, as in the rule-I mask).
 

@@ -160,7 +160,7 @@ $defs:
                   description: relative true residual of the full system}
       mem_limit_mb: {type: integer, minimum: 100, default: 8000, description: "MB, fail early above this estimate"}
       boundary: {type: string, enum: [staircase, subvoxel, cutcell], default: staircase,
-                 description: "no-slip on the rule-I voxel faces (staircase) or on the exact sphere surfaces of the DEM snapshot (subvoxel, flowup.flow.subvoxel; the snapshot becomes an input of the flow jobs); cutcell: subvoxel walls plus pressure cells and face apertures from the sphere volume/area fractions (flowup.flow.cutcell; upscale.formula eq19 only); docs/flow.md, Sub-voxel boundary"}
+                 description: "no-slip on the rule-I voxel faces (staircase) or on the exact sphere surfaces of the DEM snapshot (subvoxel, flowup.flow.subvoxel; the snapshot becomes an input of the flow jobs); cutcell: the exact walls in Shortley-Weller rows plus pressure cells and open faces from the sphere volume/area fractions (flowup.flow.cutcell; upscale.formula eq19 only); docs/flow.md, Sub-voxel boundary"}
       wall:
         type: ["null", string]
         enum: [null, corner_zero, reflect, corner_half, zero]
