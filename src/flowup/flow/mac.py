@@ -717,7 +717,8 @@ def assemble(
             diag_e = np.zeros(nu)  # the diagonal part of direction e
             rhs_e = np.zeros(nu)  # its inlet (Dirichlet) part
             # neighbour distance along -e and +e: theta at a surface wall, 1 otherwise
-            dist_e = {-1: np.ones(nu), 1: np.ones(nu)}
+            # (only the Shortley-Weller rows need it)
+            dist_e = {-1: np.ones(nu), 1: np.ones(nu)} if scale_by_length else None
             for s_ in (-1, 1):
                 diag = np.zeros(nu)  # this neighbour's diagonal part, scaled by ce below
                 theta = None if surface is None else surface.theta(d, e, s_, gshape)
@@ -759,8 +760,9 @@ def assemble(
                         diag += wall & ~ins
                         diag[ins] += 1.0 / tw
                         diag[cut] += 1.0 / th[cut]
-                        dist_e[s_][ins] = tw
-                        dist_e[s_][cut] = th[cut]
+                        if dist_e is not None:
+                            dist_e[s_][ins] = tw
+                            dist_e[s_][cut] = th[cut]
                     if ud_flat is not None and s_ == -1:
                         hit = np.flatnonzero(wall)
                         rhs_e[hit] += ce * ud_flat[nbflat[hit]]
@@ -780,15 +782,16 @@ def assemble(
                     if theta is not None:
                         coef = 1.0 / th[miss]
                         diag[cut] += w[cut] / th[cut]
-                        dist_e[s_][miss] = th[miss]
-                        dist_e[s_][cut] = th[cut]
+                        if dist_e is not None:
+                            dist_e[s_][miss] = th[miss]
+                            dist_e[s_][cut] = th[cut]
                     diag[miss] += w[miss] * coef
                     if coef_out:
                         diag += np.where(outside, w * coef_out, 0.0)
                 slots_c[(e, s_)] = col
                 slots_v[(e, s_)] = np.where(has, ce * val, 0.0)
                 diag_e += ce * diag
-            if scale_by_length:
+            if dist_e is not None:
                 # Shortley-Weller along e, symmetrised (surface_scheme above)
                 length = 0.5 * (dist_e[-1] + dist_e[1])
                 diag_e /= length
