@@ -36,8 +36,8 @@ aperture weights (the former scheme, ``surface_scheme="gibou"``,
 ``face_weights="aperture"``) had two errors of opposite sign that partly cancelled
 (Zick & Homsy at 12 cells up to 4.5 %); Shortley-Weller walls with midpoint fluxes are
 within 1.9 % there. Each half alone is worse: Gibou walls with midpoint fluxes reach
-8.8 % on those arrays, Shortley-Weller walls with aperture weights give 35 % less K on
-the DEM packing at 4.5 cells per diameter.
+8.8 % on those arrays, Shortley-Weller walls with aperture weights give a third less K
+on the DEM packing at 4.5 cells per diameter.
 
 Coordinates are in voxel units as in :mod:`flowup.flow.subvoxel`.
 """
@@ -145,13 +145,14 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
 
 
 def boundary_options(boundary: str, fluid: np.ndarray, surface=None,
-                     **cut_options: float) -> tuple[np.ndarray, dict]:
+                     **cut_options: float | str) -> tuple[np.ndarray, dict]:
     """The solve's fluid mask and solver keywords of a ``flow.boundary``.
 
     ``staircase`` (or no ``surface``): the rule-I mask, no keywords. ``subvoxel``: the same
     mask and ``surface=``. ``cutcell``: the cut-cell pressure mask of :func:`cut_cells`
-    (``cut_options``: ``samples``, ``phi_min``, ``aperture_min``) and ``surface=``,
-    ``cut=``. The workflow, ``flowup permeability`` and the benchmarks all go through here.
+    (``cut_options``: ``samples``, ``phi_min``, ``aperture_min``, ``face_weights``) and
+    ``surface=``, ``cut=``. The workflow, ``flowup permeability`` and the benchmarks all
+    go through here.
 
     >>> mask = np.ones((2, 2, 2), dtype=bool)
     >>> boundary_options("staircase", mask)[1]
