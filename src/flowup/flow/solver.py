@@ -39,7 +39,7 @@ SOLVER_DEFAULTS: dict = {
     "surface": None,  # flow.subvoxel.SphereSurface: sub-voxel no-slip (flow.boundary)
     "cut": None,  # flow.cutcell.CutCells: cut-cell continuity (flow.boundary: cutcell)
     # decoupled velocity unknowns (a row that is its diagonal alone) solved for exactly
-    # and left out of the Krylov system (mac.eliminate_decoupled): same solution, fewer
+    # and left out of the Krylov system (mac.Eliminated): same solution, fewer
     # unknowns (13 % of the cut-cell velocity unknowns at 200^3)
     "eliminate": True,
     # sub-voxel walls in the viscous rows (mac.SURFACE_SCHEMES; "auto": Shortley-Weller
@@ -438,6 +438,15 @@ def _validate(fluid, axis, voxel_size, viscosity, driving, name) -> np.ndarray:
     return f
 
 
+def _assemble(fluid: np.ndarray, axis: int | None, opts: dict,
+              spacing: tuple[float, float, float]) -> mac.MacSystem:
+    """:func:`flowup.flow.mac.assemble` with the assembly keys of the solver options."""
+    return mac.assemble(fluid, axis, opts["wall_treatment"], opts["surface"],
+                        apertures=_apertures(fluid, opts["cut"]),
+                        eliminate=opts["eliminate"],
+                        surface_scheme=opts["surface_scheme"], spacing=spacing)
+
+
 def _apertures(fluid: np.ndarray, cut) -> tuple[np.ndarray, ...] | None:
     """Open apertures of a :class:`~flowup.flow.cutcell.CutCells` (None: none), checked
     against the pressure mask the caller passes (``cut.fluid``)."""
@@ -523,11 +532,7 @@ def solve_stokes(
     with PeakRSS() as rss:
         t = time.perf_counter()
         rss.mark("assembly")
-        system = mac.assemble(f, axis, opts["wall_treatment"], opts["surface"],
-                              apertures=_apertures(f, opts["cut"]),
-                              eliminate=opts["eliminate"],
-                              surface_scheme=opts["surface_scheme"],
-                              spacing=rs)
+        system = _assemble(f, axis, opts, rs)
         t_asm = time.perf_counter() - t
         if log is not None:
             dropped = int(f.sum() - system.active.sum())
@@ -636,11 +641,7 @@ def solve_periodic(
     opts, pre = _split_options(dict(solver_options))
     _check_memory(f, None, mem_limit_mb, log)
     with PeakRSS() as rss:
-        system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
-                              apertures=_apertures(f, opts["cut"]),
-                              eliminate=opts["eliminate"],
-                              surface_scheme=opts["surface_scheme"],
-                              spacing=mac.spacing_ratios(voxel_size)[1])
+        system = _assemble(f, None, opts, mac.spacing_ratios(voxel_size)[1])
         t_asm = time.perf_counter() - t0
         out, _ = _solve_system(system, mac.periodic_rhs(system, axis), tol, opts, pre, log)
     return _periodic_result(system, out, axis, voxel_size, viscosity, body_force,
@@ -708,11 +709,7 @@ def permeability_periodic(
         t0 = time.perf_counter()
         with PeakRSS() as rss:
             if system is None:
-                system = mac.assemble(f, None, opts["wall_treatment"], opts["surface"],
-                                      apertures=_apertures(f, opts["cut"]),
-                                      eliminate=opts["eliminate"],
-                                      surface_scheme=opts["surface_scheme"],
-                                      spacing=mac.spacing_ratios(voxel_size)[1])
+                system = _assemble(f, None, opts, mac.spacing_ratios(voxel_size)[1])
             if log is not None:
                 log(f"periodic solve, body force along axis {j}")
             out, pc = _solve_system(system, mac.periodic_rhs(system, j), tol, opts, pre, log,
