@@ -43,6 +43,51 @@ def test_sampled_volume_and_aperture_of_a_sphere():
     assert np.all(ap[0] == 1) and np.all(ap[13] == 1)  # planes that miss the sphere
 
 
+def _brute_force_fraction(c, r, shape, d, s, periodic, box_lo, box_hi, spacing):
+    """Every sample against every sphere (images of the 27 neighbouring periods)."""
+    axes = [(np.arange(shape[j] * (1 if j == d else s)) + (0.0 if j == d else 0.5))
+            / (1 if j == d else s) for j in range(3)]
+    x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    solid = np.zeros(x.shape[:3], dtype=bool)
+    sp = np.asarray(spacing)
+    shifts = ([np.array([i, j, k]) * np.asarray(shape) for i in (-1, 0, 1)
+               for j in (-1, 0, 1) for k in (-1, 0, 1)] if periodic else [np.zeros(3)])
+    for ci, ri in zip(c, r, strict=True):
+        for sh in shifts:
+            solid |= (((x - ci - sh) * sp) ** 2).sum(axis=-1) <= ri**2
+    if not periodic:
+        solid &= np.all((x >= np.asarray(box_lo)) & (x <= np.asarray(box_hi)), axis=-1)
+    k = [1 if j == d else s for j in range(3)]
+    blocks = solid.reshape(shape[0], k[0], shape[1], k[1], shape[2], k[2])
+    return 1.0 - blocks.mean(axis=(1, 3, 5))
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_sampled_fraction_is_the_direct_sample_count(periodic):
+    """The column intervals of sampled_fraction count the same samples as testing every
+    sample against every sphere: cells and faces of each component, overlapping spheres,
+    spheres across the box or the period, anisotropic cells, clipped box."""
+    rng = np.random.default_rng(3)
+    n = 9
+    c = rng.uniform(-1.5, n + 1.5, (25, 3))
+    r = rng.uniform(0.4, 3.0, 25)
+    box_lo, box_hi = ((0.0, 0.0, 0.0), None) if periodic else ((0.0, 0.3, 1.0),
+                                                              (n - 0.5, n - 1.0, n + 0.5))
+    spacing = (1.0, 1.1, 0.9)
+    for d in (None, 0, 1, 2):
+        shape = [n, n - 1, n + 1]
+        if d is not None and not periodic:
+            shape[d] += 1
+        for s in (1, 3):
+            got = sampled_fraction(c, r, tuple(shape), d, s, periodic=periodic,
+                                   box_lo=box_lo, box_hi=box_hi, spacing=spacing)
+            ref = _brute_force_fraction(c, r, shape, d, s, periodic, box_lo,
+                                        box_hi or tuple(shape), spacing)
+            assert got.dtype == np.float32 and got.shape == tuple(shape)
+            assert np.abs(got - ref).max() < 1e-6, (d, s)
+            assert 0.05 < got.mean() < 0.95  # the spheres do cut the grid
+
+
 def test_fractions_periodic_wrap_and_box_clip():
     """A sphere across the periodic boundary has the volume of one inside the grid; an
     inflow surface clips the spheres to the box (the pad before ``box_lo`` is fluid)."""

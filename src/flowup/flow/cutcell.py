@@ -212,44 +212,79 @@ def sampled_fraction(
     fine = tuple(int(shape[j] * k[j]) for j in range(3))
     # sample coordinate along j: (I + off_j) / k_j (I the fine index)
     off = np.array([0.0 if j == d else 0.5 for j in range(3)])
-    solid = np.zeros(fine, dtype=bool)
-    flat = solid.reshape(-1)
-    strides = np.array([fine[1] * fine[2], fine[2], 1], dtype=np.int64)
     hi = np.asarray(shape if box_hi is None else box_hi, dtype=float)
     lo = np.asarray(box_lo, dtype=float)
+    n2 = fine[2]
+    # Each sphere covers an interval of samples on every sample column along axis 2. The
+    # columns are a difference array: +1 where an interval starts, -1 one past its end,
+    # so the running sum counts the spheres over a sample (overlaps make a union). This
+    # touches each column once per sphere instead of every sample of its bounding box.
+    cover = np.zeros((fine[0], fine[1], n2 + 1), dtype=np.int8)
+    flat = cover.reshape(-1)
     if c.shape[0]:
-        # fine-index range of each sphere along each axis
         first = np.ceil((c - r[:, None] / sp) * k - off).astype(np.int64)
         last = np.floor((c + r[:, None] / sp) * k - off).astype(np.int64)
         width = np.maximum(last - first + 1, 0)
-        key = width[:, 0] * 100_000_000 + width[:, 1] * 10_000 + width[:, 2]
+        if periodic:
+            z_lo, z_hi = 0, n2 - 1
+        else:
+            z_lo = max(0, int(np.ceil(lo[2] * k[2] - off[2])))
+            z_hi = min(n2 - 1, int(np.floor(hi[2] * k[2] - off[2])))
+        key = width[:, 0] * 1_000_000 + width[:, 1]
         for kv in np.unique(key):
             sel = np.flatnonzero(key == kv)
-            w = width[sel[0]]
-            if np.any(w == 0):
+            w0, w1 = (int(v) for v in width[sel[0], :2])
+            if w0 == 0 or w1 == 0:
                 continue
-            per = max(1, _CHUNK // int(w.prod()))
+            per = max(1, _CHUNK // (w0 * w1))
             for s0 in range(0, sel.size, per):
                 idx = sel[s0 : s0 + per]
-                d2 = np.zeros((idx.size, *w))
-                lin = np.zeros((idx.size, *w), dtype=np.int64)
-                valid = np.ones((idx.size, *w), dtype=bool)
-                for j in range(3):
-                    cells = first[idx, j, None] + np.arange(w[j])[None, :]
-                    x = (cells + off[j]) / k[j]  # voxel coordinate of the samples
-                    dist = (x - c[idx, j, None]) * sp[j]
-                    view = [slice(None), None, None, None]
-                    view[j + 1] = slice(None)
-                    d2 += (dist * dist)[tuple(view)]
-                    if periodic:
-                        cj = np.mod(cells, fine[j])
-                    else:
-                        ok = (cells >= 0) & (cells < fine[j]) & (x >= lo[j]) & (x <= hi[j])
-                        valid &= ok[tuple(view)]
-                        cj = np.clip(cells, 0, fine[j] - 1)
-                    lin += (cj * strides[j])[tuple(view)]
-                hit = valid & (d2 <= (r[idx] ** 2)[:, None, None, None])
-                flat[lin[hit]] = True
-    blocks = solid.reshape(shape[0], k[0], shape[1], k[1], shape[2], k[2])
-    frac = 1.0 - blocks.sum(axis=(1, 3, 5), dtype=np.int32) / float(k.prod())
-    return frac.astype(np.float32)
+                i0 = first[idx, 0, None] + np.arange(w0)[None, :]
+                i1 = first[idx, 1, None] + np.arange(w1)[None, :]
+                x0, x1 = (i0 + off[0]) / k[0], (i1 + off[1]) / k[1]
+                dx = (x0 - c[idx, 0, None]) * sp[0]
+                dy = (x1 - c[idx, 1, None]) * sp[1]
+                rem = ((r[idx] ** 2)[:, None, None] - (dx * dx)[:, :, None]
+                       - (dy * dy)[:, None, :])
+                ok = rem >= 0
+                if periodic:
+                    i0, i1 = np.mod(i0, fine[0]), np.mod(i1, fine[1])
+                else:
+                    ok0 = (i0 >= 0) & (i0 < fine[0]) & (x0 >= lo[0]) & (x0 <= hi[0])
+                    ok1 = (i1 >= 0) & (i1 < fine[1]) & (x1 >= lo[1]) & (x1 <= hi[1])
+                    ok &= ok0[:, :, None] & ok1[:, None, :]
+                m, p, q = np.nonzero(ok)
+                half = np.sqrt(rem[m, p, q]) / sp[2]  # half chord along axis 2, voxels
+                cz = c[idx[m], 2]
+                a = np.ceil((cz - half) * k[2] - off[2]).astype(np.int64)
+                b = np.floor((cz + half) * k[2] - off[2]).astype(np.int64)
+                base = (i0[m, p] * fine[1] + i1[m, q]) * (n2 + 1)
+                if periodic:
+                    length = np.minimum(b - a + 1, n2)
+                    a = np.mod(a, n2)
+                    b = a + length - 1
+                    wrap = (length > 0) & (b >= n2)  # the rest restarts at sample 0
+                    starts = np.concatenate([base + a, base[wrap]])
+                    ends = np.concatenate([base + np.minimum(b, n2 - 1) + 1,
+                                           base[wrap] + b[wrap] - n2 + 1])
+                    keep = np.concatenate([length > 0, wrap[wrap]])
+                else:
+                    a, b = np.maximum(a, z_lo), np.minimum(b, z_hi)
+                    starts, ends, keep = base + a, base + b + 1, a <= b
+                # int8 operands: numpy's fast path of ufunc.at (30x the Python-int one)
+                np.add.at(flat, starts[keep], np.int8(1))
+                np.add.at(flat, ends[keep], np.int8(-1))
+    counts = np.empty(shape, dtype=np.int32)
+    step = max(1, (1 << 24) // max(1, int(k[0]) * fine[1] * (n2 + 1)))
+    for x0 in range(0, shape[0], step):
+        x1 = min(shape[0], x0 + step)
+        m = x1 - x0
+        solid = np.cumsum(cover[x0 * k[0] : x1 * k[0]], axis=2, dtype=np.int8)[..., :n2] > 0
+        # one axis at a time, the long contiguous runs first (several times faster than
+        # one reduction over three strided axes)
+        part = solid.view(np.uint8).reshape(m, k[0], fine[1] * n2).sum(axis=1,
+                                                                        dtype=np.uint16)
+        part = part.reshape(m, shape[1], k[1], n2).sum(axis=2, dtype=np.uint16)
+        counts[x0:x1] = part.reshape(m, shape[1], shape[2], k[2]).sum(axis=3,
+                                                                      dtype=np.int32)
+    return (1.0 - counts / float(k.prod())).astype(np.float32)
