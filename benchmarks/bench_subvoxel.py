@@ -4,7 +4,9 @@ The snapshot is voxelized at each N (rule I, the workflow's trim / pad / connect
 and solved along one axis with each ``flow.boundary`` setting on the same domain box,
 then upscaled as the workflow does (``cutcell``: its own pressure mask, the cells with
 fluid fraction >= phi_min). Printed per N and boundary: K_ii, its change against the
-previous N, iterations, wall and CPU time, peak RSS; then the observed order of
+previous N, iterations, wall and CPU time, peak RSS, and below it where the time went
+(the sphere geometry: surface and cut-cell fractions; assembly, preconditioner set-up,
+Krylov iterations) with the solver's peak RSS per phase; then the observed order of
 consecutive grid triples and the time and memory ratios against staircase (same process,
 same domain; under load the absolute times are upper bounds, the ratios are the figures).
 Run by hand inside the heavy-job lock, e.g.::
@@ -42,6 +44,14 @@ from flowup.upscale.richardson import convergence_trend, observed_order  # noqa:
 
 AXES = {"x": 0, "y": 1, "z": 2}
 BOUNDARIES = ("staircase", "subvoxel", "cutcell")
+
+
+def _keep_phase_peaks(lines: list[str]):
+    """A solver log that keeps only its per-phase peak RSS line."""
+    def log(message: str) -> None:
+        if message.startswith("peak RSS by phase"):
+            lines.append(message)
+    return log
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,9 +109,12 @@ def main(argv: list[str] | None = None) -> int:
                             "face_weights": args.face_weights}
                            if boundary == "cutcell" else {})
             fluid, opts = boundary_options(boundary, dom.fluid, surface, **cut_options)
+            geometry_cpu = time.process_time() - c0
             if surface is not None:
                 opts["surface_scheme"] = args.surface_scheme
-            res = solve_stokes(fluid, axis, voxel_size=h, **opts)
+            phases: list[str] = []
+            res = solve_stokes(fluid, axis, voxel_size=h, log=_keep_phase_peaks(phases),
+                               **opts)
             secs, cpu = time.perf_counter() - t0, time.process_time() - c0
             if not res.converged:
                 raise RuntimeError(f"N = {n} {boundary}: not converged ({res.residual:.2e})")
@@ -114,6 +127,11 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{n:4d} {d_mean / h0:6.2f} {boundary:>9} {k:18.6e} {k / prev - 1:+8.4f} "
                   f"{res.iterations:4d} {secs:7.1f} {cpu:7.1f} {res.peak_memory_mb:8.0f} "
                   f"{res.peak_memory_mb - base:7.0f}", flush=True)
+            t = res.timings
+            print(f"{'':>21} geometry {geometry_cpu:.1f} s CPU, assembly {t['assembly']:.1f} s, "
+                  f"setup {t['setup']:.1f} s, Krylov {t['krylov']:.1f} s "
+                  f"({t['krylov'] / max(res.iterations, 1):.2f} s per iteration), "
+                  f"{res.n_unknowns} unknowns; {'; '.join(phases)}", flush=True)
             del res, up, surface, opts
         if "staircase" in cost:
             for b in cost:
