@@ -295,6 +295,22 @@ def _decoupled(a: sp.csr_matrix) -> np.ndarray:
     return (nnz == 1) & (refs == 1) & (first == np.arange(m))
 
 
+def _kept_block(a: sp.csr_matrix, keep: np.ndarray) -> sp.csr_matrix:
+    """``a[keep][:, keep]`` for ``keep = ~_decoupled(a)``, without scipy's fancy indexing
+    (a fifth of the time): a decoupled row holds its diagonal alone and no other row refers
+    to its column, so dropping its entries and renumbering the columns (a monotone map,
+    which keeps the column order) is the same matrix."""
+    nnz = np.diff(a.indptr)
+    entries = np.repeat(keep, nnz)
+    renumber = (np.cumsum(keep) - 1).astype(a.indices.dtype)
+    indptr = np.zeros(int(keep.sum()) + 1, dtype=a.indptr.dtype)
+    np.cumsum(nnz[keep], out=indptr[1:])
+    out = sp.csr_matrix((a.data[entries], renumber[a.indices[entries]], indptr),
+                        shape=(indptr.size - 1, indptr.size - 1))
+    out.has_sorted_indices = a.has_sorted_indices
+    return out
+
+
 def face_shape(shape: tuple[int, int, int], d: int) -> tuple[int, int, int]:
     """Shape of the staggered array of component ``d``: ``n_d + 1`` faces along ``d``."""
     s = list(shape)
@@ -836,7 +852,7 @@ def assemble(
         if apd is not None:
             el_ap.append(apd[alone])
         if alone.any():  # the kept rows and columns only
-            a = a[keep][:, keep].tocsr()
+            a = _kept_block(a, keep)
             face_dofs[-1] = face_dofs[-1][keep]
             weights[-1] = w[keep]
             if apd is not None:
