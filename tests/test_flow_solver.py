@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from flowup.flow import (
@@ -282,6 +283,58 @@ def test_fused_matvec_equals_system_matvec(packing, axis):
     assert got.shape == ref.shape and got.dtype == np.float64
     assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()
     assert np.abs(s.to_csr() @ x - got).max() <= 1e-13 * np.abs(ref).max()
+
+
+def test_tentative_prolongator_reproduces_the_wall_candidate(packing):
+    """The velocity hierarchies aggregate the candidate D^-1 1 (candidate_steps = 1): the
+    tentative prolongator of a velocity block has orthonormal columns and reproduces the
+    candidate exactly from its coarse representation."""
+    from pyamg.aggregation.aggregate import standard_aggregation
+    from pyamg.strength import symmetric_strength_of_connection
+
+    from flowup.flow.amg import tentative_prolongator
+    from flowup.flow.precond import PRECOND_DEFAULTS
+
+    assert PRECOND_DEFAULTS["velocity_amg"]["candidate_steps"] == 1
+    a = mac.assemble(packing, 0).A[1]
+    agg, _ = standard_aggregation(symmetric_strength_of_connection(a, theta=0.0))
+    agg = agg.tocsr()
+    b = 1.0 / a.diagonal()
+    assert b.max() > 1.5 * b.min()  # the walls do show in the candidate
+    T, coarse = tentative_prolongator(agg, b)
+    rows = np.diff(agg.indptr) > 0
+    assert np.allclose((T @ coarse)[rows], b[rows], rtol=1e-12)
+    gram = (T.T @ T).toarray()
+    assert np.allclose(gram, np.eye(gram.shape[0]), atol=1e-12)
+
+
+def test_coarse_levels_keep_the_near_null_space():
+    """A Neumann graph Laplacian (random conductances on a 12^3 grid) has the constants as
+    its null space; each Galerkin coarse operator must keep a null vector, the aggregate
+    norms that represent the constants there. With constants again on a coarse level
+    (the hierarchy before 2026-12-22) the coarse operators lose it: their smallest
+    eigenvalue was 4e-3 of the largest here."""
+    from flowup.flow.amg import _sa_setup
+
+    rng = np.random.default_rng(4)
+    n = 12
+    idx = np.arange(n**3).reshape(n, n, n)
+    rows, cols = [], []
+    for d in range(3):
+        lo = np.take(idx, range(n - 1), axis=d).ravel()
+        hi = np.take(idx, range(1, n), axis=d).ravel()
+        rows.append(lo)
+        cols.append(hi)
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    w = 10.0 ** rng.uniform(-2, 0, r.size)
+    off = sp.coo_matrix((-w, (r, c)), shape=(n**3, n**3))
+    off = (off + off.T).tocsr()
+    lap = (off - sp.diags(np.asarray(off.sum(axis=1)).ravel())).tocsr()
+    mats, info = _sa_setup(lap, max_coarse=20)
+    assert info["levels"] >= 3
+    for a, _ in mats[1:]:
+        ev = np.linalg.eigvalsh(a.toarray())
+        assert abs(ev[0]) < 1e-9 * ev[-1]
 
 
 def test_coarse_filter_keeps_row_sums_and_symmetry():

@@ -7,7 +7,11 @@ radius estimates by Arnoldi, and ``scipy.sparse.bsr_array.sum_duplicates``, a Py
 loop, in the prolongation smoother). The default ``method="sa"`` therefore builds the
 smoothed-aggregation hierarchy here in CSR only, from pyamg's C++ kernels (strength of
 connection, standard aggregation): tentative prolongator ``T`` piecewise constant
-(near-null space = constants), ``P = (I - 4/3 D_l^{-1} A) T`` with the row-wise
+(near-null space = constants; or, with ``candidate_steps``, piecewise the vector
+``D^-1 1``, which the velocity blocks use: their smooth modes vanish at the walls, and
+``D^-1 1`` is small where a wall is near; each coarse level's candidate is the vector of
+the aggregate norms, which represents the fine one exactly),
+``P = (I - 4/3 D_l^{-1} A) T`` with the row-wise
 Gershgorin weight ``D_l = sum_j |a_ij|`` (no eigenvalue estimate), ``R = P^T``,
 ``A_c = R A P``. pyamg's own solvers remain available (``"pyamg-sa"``, ``"rs"``).
 
@@ -102,7 +106,11 @@ class AMGCycle:
             Smoothed aggregation (CSR setup here; options ``strength`` one of
             ``("symmetric", {"theta": t})`` / ``("classical", {"theta": t})``, ``omega``,
             ``max_coarse``, ``max_levels``, ``filter_coarse``: drop coarse-operator
-            entries below this fraction of ``sqrt(a_ii a_jj)`` into the diagonal),
+            entries below this fraction of ``sqrt(a_ii a_jj)`` into the diagonal,
+            ``candidate_steps``: the near-null-space candidate of the tentative
+            prolongator, constants for 0, else that many weighted-Jacobi steps on
+            ``A b = 1`` from zero, so ``b = D^-1 1`` for 1, carried to the coarse levels
+            as the aggregate norms),
             pyamg's smoothed aggregation, classical
             Ruge-Stuben, or unsmoothed pairwise aggregation (pyamg).
         dtype : numpy dtype
@@ -274,6 +282,7 @@ def _sa_setup(
     dtype=np.float64,
     share_fine: bool = False,
     filter_coarse: float = 0.0,
+    candidate_steps: int = 0,
 ) -> tuple[list[tuple], dict]:
     """Smoothed-aggregation hierarchy in CSR: ``[(A_0, R_0), ..., (A_L, None)]`` with
     the restrictions ``R = P^T``, stored in ``dtype`` (computed in float64). ``filter_coarse``
@@ -287,6 +296,13 @@ def _sa_setup(
     kind, sopts = strength if isinstance(strength, tuple) else (strength, {})
     mats = []
     a = A
+    # near-null-space candidate of the tentative prolongator (constants: classical SA)
+    b = np.ones(A.shape[0]) if candidate_steps < 1 else 1.0 / A.diagonal()
+    if candidate_steps > 1:
+        dinv = b.copy()
+        for _ in range(candidate_steps - 1):  # weighted Jacobi on A b = 1
+            b += (2.0 / 3.0) * dinv * (1.0 - A @ b)
+        del dinv
     while a.shape[0] > max_coarse and len(mats) < max_levels - 1:
         if kind == "symmetric":
             C = symmetric_strength_of_connection(a, **sopts)
@@ -300,10 +316,8 @@ def _sa_setup(
         nagg = agg.shape[1]
         if nagg == 0 or nagg >= a.shape[0]:
             break
-        # tentative prolongator: constants on each aggregate, columns of unit norm
-        cols = agg.indices
-        counts = np.bincount(cols, minlength=nagg).astype(np.float64)
-        T = sp.csr_matrix((1.0 / np.sqrt(counts[cols]), cols, agg.indptr), shape=agg.shape)
+        # the coarse candidate: the aggregate norms (T b_c = b), not constants again
+        T, b = tentative_prolongator(agg, b)
         absrow = np.add.reduceat(np.abs(a.data), a.indptr[:-1]) if a.nnz else np.zeros(0)
         absrow[np.diff(a.indptr) == 0] = 0.0
         scale = omega / np.where(absrow > 0, absrow, 1.0)
@@ -332,6 +346,29 @@ def _sa_setup(
         "rows": [int(m[0].shape[0]) for m in mats],
     }
     return mats, info
+
+
+def tentative_prolongator(aggregates: sp.csr_matrix, candidate: np.ndarray
+                          ) -> tuple[sp.csr_matrix, np.ndarray]:
+    """Smoothed aggregation's tentative prolongator for one candidate vector.
+
+    ``aggregates`` has one unit entry per aggregated row (row ``i`` in aggregate ``j``);
+    ``T`` holds the candidate on each aggregate, scaled to unit column norm, so that
+    ``T^T T = I`` and ``T c = candidate`` on the aggregated rows, with ``c`` the returned
+    column norms (the candidate on the coarse level).
+
+    >>> agg = sp.csr_matrix(np.array([[1, 0], [1, 0], [0, 1]]))
+    >>> T, c = tentative_prolongator(agg, np.array([3.0, 4.0, 2.0]))
+    >>> T.toarray(), c
+    (array([[0.6, 0. ],
+           [0.8, 0. ],
+           [0. , 1. ]]), array([5., 2.]))
+    """
+    cols = aggregates.indices
+    vals = np.repeat(np.asarray(candidate, dtype=np.float64), np.diff(aggregates.indptr))
+    norms = np.sqrt(np.bincount(cols, weights=vals * vals, minlength=aggregates.shape[1]))
+    vals /= norms[cols]
+    return sp.csr_matrix((vals, cols, aggregates.indptr), shape=aggregates.shape), norms
 
 
 def _filter(a: sp.csr_matrix, theta: float) -> sp.csr_matrix:

@@ -37,8 +37,11 @@ PRECOND_DEFAULTS: dict = {
     "mass_coef": 0.5,  # c in S~^-1 = (G^T W G)^-1 + c I
     "w_iterations": 2,  # AMG-preconditioned CG steps for A w = 1 (1-6 give the same count)
     # filter_coarse 0.02: the velocity coarse operators lose ~40 % of their entries
-    # (operator complexity 1.52 -> 1.26) and the outer iteration needs no more steps
-    "velocity_amg": {"method": "sa", "filter_coarse": 0.02},
+    # (operator complexity 1.52 -> 1.26) and the outer iteration needs no more steps.
+    # candidate_steps 1: aggregates carry D^-1 1 instead of constants (small next to the
+    # walls, like the smooth velocity modes): at 200^3 17 iterations instead of 23
+    # (staircase) and 30 instead of 43 (cutcell), docs/flow.md
+    "velocity_amg": {"method": "sa", "filter_coarse": 0.02, "candidate_steps": 1},
     "pressure_amg": {"method": "sa", "strength": ("classical", {"theta": 0.1})},
     "velocity_cycles": 1,
     "pressure_cycles": 1,

@@ -62,8 +62,11 @@ LEGACY_OPTIONS: dict = {
 
 #: solver options that reproduce the defaults of the first issue-13 step (filtered
 #: velocity AMG, R = P^T only, fused product) with the symmetric V(1,1)/W(1,1) cycles,
-#: before the cycles lost their pre-smoothing (benchmarks, equivalence test)
+#: before the cycles lost their pre-smoothing and the velocity aggregates their constant
+#: candidate (benchmarks, equivalence test; the coarse levels' candidates are the
+#: aggregate norms in every configuration since 2026-12-22, docs/flow.md "Candidates")
 PREVIOUS_OPTIONS: dict = {
+    "velocity_amg": {"method": "sa", "filter_coarse": 0.02},
     "velocity_sweeps": (1, 1),
     "pressure_sweeps": (1, 1),
 }
