@@ -39,8 +39,9 @@ PRECOND_DEFAULTS: dict = {
     # filter_coarse 0.02: the velocity coarse operators lose ~40 % of their entries
     # (operator complexity 1.52 -> 1.26) and the outer iteration needs no more steps.
     # candidate_steps 1: aggregates carry D^-1 1 instead of constants (small next to the
-    # walls, like the smooth velocity modes): at 200^3 17 iterations instead of 23
-    # (staircase) and 30 instead of 43 (cutcell), docs/flow.md
+    # walls, like the smooth velocity modes). With the coarse candidates of flowup.flow.amg
+    # 17 instead of 23 iterations at 200^3 (staircase; this candidate alone: 23) and 30
+    # instead of 43 (cutcell); docs/flow.md "Candidates"
     "velocity_amg": {"method": "sa", "filter_coarse": 0.02, "candidate_steps": 1},
     "pressure_amg": {"method": "sa", "strength": ("classical", {"theta": 0.1})},
     "velocity_cycles": 1,
