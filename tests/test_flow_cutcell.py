@@ -103,6 +103,27 @@ def test_fractions_periodic_wrap_and_box_clip():
     assert np.all(clipped.apertures[0][:3] == 1)
 
 
+def test_outlet_layer_cell_with_closed_faces_is_left_out():
+    """A cut cell of the outlet layer whose six faces (its outlet face included) are all
+    closed carries no velocity unknown; it used to count as outlet-connected anyway and
+    left an empty pressure column (a singular system). It is no pressure cell now, and
+    the solve converges."""
+    fluid = np.ones((4, 3, 3), dtype=bool)
+    aps = [np.ones(mac.face_shape(fluid.shape, d), dtype=np.float32) for d in range(3)]
+    # close both faces of cell (3, 1, 1) along every axis (along x: face 4 is the outlet)
+    aps[0][3, 1, 1] = aps[0][4, 1, 1] = 0.0
+    aps[1][3, 1, 1] = aps[1][3, 2, 1] = 0.0
+    aps[2][3, 1, 1] = aps[2][3, 1, 2] = 0.0
+    act = mac.outlet_connected(fluid, 0, aps)
+    assert not act[3, 1, 1] and act.sum() == fluid.size - 1
+    s = mac.assemble(fluid, 0, apertures=tuple(aps))
+    assert s.pressure_cells.size == fluid.size - 1
+    assert np.all(np.diff(s.G.tocsc().indptr) > 0)  # every pressure cell has a face
+    res = solve_stokes(fluid, 0, cut=CutCells(np.ones(fluid.shape, np.float32),
+                                              tuple(aps)))
+    assert res.converged and not res.fluid[3, 1, 1]
+
+
 def test_open_faces_everywhere_is_the_plain_assembly():
     """Apertures of 1 on every face give exactly the rule-I system (inflow and periodic)."""
     c, r = random_spheres(25, 14.0, 2)

@@ -429,14 +429,20 @@ def wrapping_components(fluid: np.ndarray, apertures=None) -> tuple[np.ndarray, 
 
 def outlet_connected(fluid: np.ndarray, axis: int, apertures=None) -> np.ndarray:
     """Fluid cells face-connected to a fluid cell of the outlet layer (last along ``axis``);
-    with cut-cell ``apertures`` (:func:`aperture_labels`) through open faces only."""
+    with cut-cell ``apertures`` (:func:`aperture_labels`) through open faces only, and to
+    an outlet-layer cell whose outlet face is open: a cell there with a closed outlet face
+    and no open face to the rest carries no velocity unknown, so keeping it would leave
+    an empty pressure row (a singular system)."""
     if apertures is None:
         lab, n = ndi.label(fluid)
     else:
         lab, n = aperture_labels(fluid, apertures)
     if n == 0:
         return np.zeros_like(fluid, dtype=bool)
-    out_labels = np.unique(np.take(lab, -1, axis=axis))
+    last = np.take(lab, -1, axis=axis)
+    if apertures is not None:
+        last = last[np.take(np.asarray(apertures[axis]), -1, axis=axis) > 0]
+    out_labels = np.unique(last)
     out_labels = out_labels[out_labels > 0]
     keep = np.zeros(n + 1, dtype=bool)
     keep[out_labels] = True
