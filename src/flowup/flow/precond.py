@@ -40,8 +40,8 @@ PRECOND_DEFAULTS: dict = {
     # (operator complexity 1.52 -> 1.26) and the outer iteration needs no more steps.
     # candidate_steps 1: aggregates carry D^-1 1 instead of constants (small next to the
     # walls, like the smooth velocity modes). With the coarse candidates of flowup.flow.amg
-    # 17 instead of 23 iterations at 200^3 (staircase; this candidate alone: 23) and 30
-    # instead of 43 (cutcell); docs/flow.md "Candidates"
+    # 17 instead of 23 iterations at 200^3 (staircase; without the pressure hierarchy's
+    # coarse norms: 23) and 30 instead of 43 (cutcell); docs/flow.md "Candidates"
     "velocity_amg": {"method": "sa", "filter_coarse": 0.02, "candidate_steps": 1},
     "pressure_amg": {"method": "sa", "strength": ("classical", {"theta": 0.1})},
     "velocity_cycles": 1,
