@@ -267,7 +267,7 @@ def sampled_fraction(
                     starts = np.concatenate([base + a, base[wrap]])
                     ends = np.concatenate([base + np.minimum(b, n2 - 1) + 1,
                                            base[wrap] + b[wrap] - n2 + 1])
-                    keep = np.concatenate([length > 0, wrap[wrap]])
+                    keep = np.concatenate([length > 0, np.ones(int(wrap.sum()), bool)])
                 else:
                     a, b = np.maximum(a, z_lo), np.minimum(b, z_hi)
                     starts, ends, keep = base + a, base + b + 1, a <= b
@@ -276,15 +276,16 @@ def sampled_fraction(
                 np.add.at(flat, ends[keep], np.int8(-1))
     counts = np.empty(shape, dtype=np.int32)
     step = max(1, (1 << 24) // max(1, int(k[0]) * fine[1] * (n2 + 1)))
-    for x0 in range(0, shape[0], step):
-        x1 = min(shape[0], x0 + step)
-        m = x1 - x0
-        solid = np.cumsum(cover[x0 * k[0] : x1 * k[0]], axis=2, dtype=np.int8)[..., :n2] > 0
+    for first_cell in range(0, shape[0], step):  # slabs of whole cells along axis 0
+        end_cell = min(shape[0], first_cell + step)
+        cells = end_cell - first_cell
+        rows = cover[first_cell * k[0] : end_cell * k[0]]
+        solid = np.cumsum(rows, axis=2, dtype=np.int8)[..., :n2] > 0
         # one axis at a time, the long contiguous runs first (several times faster than
         # one reduction over three strided axes)
-        part = solid.view(np.uint8).reshape(m, k[0], fine[1] * n2).sum(axis=1,
-                                                                        dtype=np.uint16)
-        part = part.reshape(m, shape[1], k[1], n2).sum(axis=2, dtype=np.uint16)
-        counts[x0:x1] = part.reshape(m, shape[1], shape[2], k[2]).sum(axis=3,
-                                                                      dtype=np.int32)
+        part = solid.view(np.uint8).reshape(cells, k[0], fine[1] * n2).sum(
+            axis=1, dtype=np.uint16)
+        part = part.reshape(cells, shape[1], k[1], n2).sum(axis=2, dtype=np.uint16)
+        counts[first_cell:end_cell] = part.reshape(cells, shape[1], shape[2], k[2]).sum(
+            axis=3, dtype=np.int32)
     return (1.0 - counts / float(k.prod())).astype(np.float32)
