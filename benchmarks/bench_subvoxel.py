@@ -33,6 +33,7 @@ from flowup.flow.cutcell import (  # noqa: E402
     FACE_WEIGHTS,
     PHI_MIN,
     SAMPLES,
+    SOLID_FACES,
     boundary_options,
 )
 from flowup.flow.mac import SURFACE_SCHEMES  # noqa: E402
@@ -73,6 +74,9 @@ def main(argv: list[str] | None = None) -> int:
                     "for cutcell, Gibou for subvoxel; flowup.flow.mac.SURFACE_SCHEMES)")
     ap.add_argument("--face-weights", choices=list(FACE_WEIGHTS), default="midpoint",
                     help="cutcell flux weights (flowup.flow.cutcell.FACE_WEIGHTS)")
+    ap.add_argument("--solid-faces", choices=list(SOLID_FACES), default="closed",
+                    help="cutcell faces whose centre lies in a sphere (closed, default; "
+                    "wall: the scheme before 2026-12-22; flowup.flow.cutcell.SOLID_FACES)")
     args = ap.parse_args(argv)
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]
@@ -106,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
                                          pad_cells=dom.pad_cells)
             cut_options = ({"samples": args.samples, "phi_min": args.phi_min,
                             "aperture_min": args.aperture_min,
-                            "face_weights": args.face_weights}
+                            "face_weights": args.face_weights,
+                            "solid_faces": args.solid_faces}
                            if boundary == "cutcell" else {})
             fluid, opts = boundary_options(boundary, dom.fluid, surface, **cut_options)
             geometry_cpu = time.process_time() - c0

@@ -124,6 +124,40 @@ def test_outlet_layer_cell_with_closed_faces_is_left_out():
     assert res.converged and not res.fluid[3, 1, 1]
 
 
+def test_faces_with_their_centre_in_a_sphere_are_closed():
+    """solid_faces="closed" (default): an open face whose centre lies inside a sphere
+    carries no velocity unknown; "wall" keeps one there. Both see the same fractions,
+    and the closed faces are exactly the face centres strictly inside a sphere."""
+    c, r = random_spheres(30, 16.0, 5)
+    surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
+    closed, wall = cut_cells(surf), cut_cells(surf, solid_faces="wall")
+    assert wall.closed is None and np.array_equal(closed.volume, wall.volume)
+    centres = np.arange(16) + 0.5
+    for d in range(3):
+        axes = [centres] * 3
+        axes[d] = np.arange(16.0)
+        grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+        delta = grid[..., None, :] - c[None, None, None]
+        delta -= 16.0 * np.round(delta / 16.0)  # nearest periodic image
+        inside = ((delta**2).sum(axis=-1) < r**2).any(axis=-1)
+        assert np.array_equal(closed.closed[d], inside)
+        assert np.all(closed.open_apertures()[d][inside] == 0)
+        assert np.array_equal(closed.open_apertures()[d][~inside],
+                              wall.open_apertures()[d][~inside])
+    systems = [mac.assemble(cc.fluid, None, surface=surf, apertures=cc.open_apertures())
+               for cc in (closed, wall)]
+    for d in range(3):
+        # every unknown, the decoupled ones taken out exactly (mac.Eliminated) included:
+        # the wall scheme's nodes in a sphere have walls all round, so they are decoupled
+        fshape = mac.face_shape(surf.shape, d)
+        on_shut = [closed.closed[d][np.unravel_index(
+            np.concatenate([s.face_dofs[d], s.eliminated.face_dofs[d]]), fshape)]
+            for s in systems]
+        assert not on_shut[0].any() and on_shut[1].sum() > 0
+    with pytest.raises(ValueError, match="solid_faces"):
+        cut_cells(surf, solid_faces="open")
+
+
 def test_open_faces_everywhere_is_the_plain_assembly():
     """Apertures of 1 on every face give exactly the rule-I system (inflow and periodic)."""
     c, r = random_spheres(25, 14.0, 2)
@@ -204,15 +238,16 @@ def _direct(system, rhs):
 
 
 def test_decoupled_unknowns_are_eliminated_exactly():
-    """The cut-cell face nodes inside a sphere couple to no other velocity; solving for
-    them from the pressure (the default) gives the same pressure and face velocities as
-    the full system, in periodic and inflow mode, with fewer unknowns (direct solves)."""
+    """Face nodes inside a sphere, kept as unknowns with walls all round
+    (``solid_faces="wall"``), couple to no other velocity; solving for them from the
+    pressure (the default) gives the same pressure and face velocities as the full
+    system, in periodic and inflow mode, with fewer unknowns (direct solves)."""
     c, r = random_spheres(30, 16.0, 5)
     cases = [(SphereSurface(c, r, (16, 16, 16), periodic=True), None)]
     cases.append((SphereSurface(c + [2.0, 0, 0], r, (20, 16, 16), box_lo=(2.0, 0.0, 0.0)),
                   0))
     for surf, axis in cases:
-        cut = cut_cells(surf)
+        cut = cut_cells(surf, solid_faces="wall")
         ap = cut.open_apertures()
         full = mac.assemble(cut.fluid, axis, surface=surf, apertures=ap, eliminate=False)
         red = mac.assemble(cut.fluid, axis, surface=surf, apertures=ap)
@@ -241,7 +276,7 @@ def test_eliminated_unknowns_do_not_change_the_iterative_solve():
     conductances in the preconditioner's Schur matrix) gives the K of the full system."""
     c, r = random_spheres(30, 16.0, 5)
     surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
-    cut = cut_cells(surf)
+    cut = cut_cells(surf, solid_faces="wall")  # many decoupled nodes (test above)
     K_red, res = permeability_periodic(cut.fluid, surface=surf, cut=cut, tol=1e-9)
     K_full, full = permeability_periodic(cut.fluid, surface=surf, cut=cut, tol=1e-9,
                                          eliminate=False)

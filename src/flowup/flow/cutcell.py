@@ -12,10 +12,13 @@ variant takes the geometry of the continuity equation from the spheres as well:
   clipped to the sample box as in :class:`~flowup.flow.subvoxel.SphereSurface`);
 * **pressure unknowns** in every cell with ``phi >= phi_min``, face-connected through
   faces with ``a >= a_min`` (to the outlet in inflow mode);
-* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells;
-  the unknown is the velocity at the face centre and its flux through the face is the
-  midpoint rule, ``u`` per unit face area (``face_weights = "midpoint"``, default), so
-  the apertures only decide which faces and cells exist;
+* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells
+  whose centre lies outside every sphere; the unknown is the velocity at the face centre
+  and its flux through the face is the midpoint rule, ``u`` per unit face area
+  (``face_weights = "midpoint"``, default), so the apertures only decide which faces and
+  cells exist; a face whose centre is inside a sphere is closed (``solid_faces =
+  "closed"``, default: the velocity at that point is zero; ``"wall"`` keeps an unknown
+  there with the wall at its node, the scheme before 2026-12-22);
 * **continuity** is the balance of those fluxes, ``sum w (u_hi - u_lo)`` with the face
   weights ``w`` (1, or the aperture ``a`` with ``face_weights = "aperture"``); the
   gradient is its negative transpose, so the saddle-point matrix stays symmetric and the
@@ -61,6 +64,12 @@ FACE_WEIGHTS: dict[str, str] = {
     "midpoint": "u: the unknown is the velocity at the face centre (midpoint rule)",
 }
 
+#: what becomes of an open face whose centre lies inside a sphere (measured, docs/flow.md)
+SOLID_FACES: dict[str, str] = {
+    "closed": "no velocity unknown: the velocity at a point inside a sphere is zero",
+    "wall": "an unknown with the wall at its node (theta_min along every direction)",
+}
+
 _CHUNK = 1 << 19
 
 
@@ -80,6 +89,10 @@ class CutCells:
         ``aperture >= aperture_min`` velocity.
     face_weights : str
         Weight of an open face's velocity in its flux (:data:`FACE_WEIGHTS`).
+    closed : tuple of 3 numpy.ndarray of bool, or None
+        Faces that carry no velocity whatever their aperture, arrays of the face-node
+        shape: those whose centre lies inside a sphere (``cut_cells(solid_faces=
+        "closed")``, the default), or None (none closed).
     """
 
     volume: np.ndarray
@@ -87,11 +100,17 @@ class CutCells:
     phi_min: float = PHI_MIN
     aperture_min: float = APERTURE_MIN
     face_weights: str = "midpoint"
+    closed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if self.face_weights not in FACE_WEIGHTS:
             raise ValueError(f"unknown face_weights {self.face_weights!r}; choose from "
                              f"{list(FACE_WEIGHTS)}")
+        if self.closed is not None and (len(self.closed) != 3 or any(
+                np.shape(c) != np.shape(a)
+                for c, a in zip(self.closed, self.apertures, strict=True))):
+            raise ValueError("closed faces must have the shapes of the apertures, got "
+                             f"{[np.shape(c) for c in self.closed]}")
 
     @property
     def fluid(self) -> np.ndarray:
@@ -99,16 +118,22 @@ class CutCells:
         return self.volume >= self.phi_min
 
     def open_apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Flux weights of the faces: 0 below ``aperture_min``, else the aperture
-        (``face_weights = "aperture"``) or 1 (``"midpoint"``)."""
+        """Flux weights of the faces: 0 below ``aperture_min`` and on the ``closed``
+        faces, else the aperture (``face_weights = "aperture"``) or 1 (``"midpoint"``)."""
         keep_area = self.face_weights == "aperture"
-        return tuple(np.where(a >= self.aperture_min, a if keep_area else 1.0, 0.0)
-                     .astype(np.float32) for a in self.apertures)  # type: ignore[return-value]
+        closed = self.closed or (None, None, None)
+        out = []
+        for a, shut in zip(self.apertures, closed, strict=True):
+            w = np.where(a >= self.aperture_min, a if keep_area else 1.0, 0.0)
+            if shut is not None:
+                w[shut] = 0.0
+            out.append(w.astype(np.float32))
+        return tuple(out)  # type: ignore[return-value]
 
 
 def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
               aperture_min: float = APERTURE_MIN, face_weights: str = "midpoint",
-              ) -> CutCells:
+              solid_faces: str = "closed") -> CutCells:
     """Cell and face fluid fractions of a :class:`~flowup.flow.subvoxel.SphereSurface`.
 
     Parameters
@@ -119,6 +144,9 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
         Sub-samples per cell edge (``samples^3`` per cell, ``samples^2`` per face).
     phi_min, aperture_min, face_weights
         As in :class:`CutCells`.
+    solid_faces : str
+        Open faces whose centre lies inside a sphere (:data:`SOLID_FACES`): ``"closed"``
+        (default) or ``"wall"`` (the scheme before 2026-12-22).
 
     Returns
     -------
@@ -126,6 +154,9 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
     """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples!r}")
+    if solid_faces not in SOLID_FACES:
+        raise ValueError(f"unknown solid_faces {solid_faces!r}; choose from "
+                         f"{list(SOLID_FACES)}")
     if not (0.0 < phi_min <= 1.0 and 0.0 < aperture_min <= 1.0):
         raise ValueError(f"need 0 < phi_min, aperture_min <= 1, got {phi_min!r}, "
                          f"{aperture_min!r}")
@@ -134,14 +165,17 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
     kw = dict(periodic=periodic, box_lo=surface.box_lo, box_hi=surface.box_hi,
               spacing=surface.spacing)
     volume = sampled_fraction(surface.centres, surface.radii, shape, None, samples, **kw)
-    aps = []
+    aps, closed = [], []
     for d in range(3):
         gshape = list(shape)
         if not periodic:
             gshape[d] += 1
         aps.append(sampled_fraction(surface.centres, surface.radii, tuple(gshape), d,
                                     samples, **kw))
-    return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min), face_weights)
+        if solid_faces == "closed":
+            closed.append(surface.inside_nodes(d, tuple(gshape)))
+    return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min), face_weights,
+                    tuple(closed) if closed else None)
 
 
 def boundary_options(boundary: str, fluid: np.ndarray, surface=None,
@@ -150,7 +184,8 @@ def boundary_options(boundary: str, fluid: np.ndarray, surface=None,
 
     ``staircase`` (or no ``surface``): the rule-I mask, no keywords. ``subvoxel``: the same
     mask and ``surface=``. ``cutcell``: the cut-cell pressure mask of :func:`cut_cells`
-    (``cut_options``: ``samples``, ``phi_min``, ``aperture_min``, ``face_weights``) and
+    (``cut_options``: ``samples``, ``phi_min``, ``aperture_min``, ``face_weights``,
+    ``solid_faces``) and
     ``surface=``, ``cut=``. The workflow, ``flowup permeability`` and the benchmarks all
     go through here.
 

@@ -147,10 +147,12 @@ class PipeSurface:
         return np.broadcast_to(out, gshape).astype(np.float32)
 
     def cut_cells(self, samples: int = 4, phi_min: float = 0.1,
-                  aperture_min: float = 0.05, face_weights: str = "midpoint"):
+                  aperture_min: float = 0.05, face_weights: str = "midpoint",
+                  solid_faces: str = "closed"):
         """Sampled fluid fractions of the cells and faces inside the pipe, as
         :func:`flowup.flow.cutcell.cut_cells` gives them for spheres (periodic cell:
-        ``n_d`` faces along ``d``)."""
+        ``n_d`` faces along ``d``; ``solid_faces="closed"``: the faces whose centre lies
+        outside the pipe are closed)."""
         from flowup.flow.cutcell import CutCells
 
         s = int(samples)
@@ -168,7 +170,17 @@ class PipeSurface:
         volume = np.broadcast_to(cross, self.shape).astype(np.float32)
         aps = tuple(np.broadcast_to(a, self.shape).astype(np.float32)
                     for a in (cross, on_y, on_z))
-        return CutCells(volume, aps, phi_min, aperture_min, face_weights)
+        closed = None
+        if solid_faces == "closed":
+            centre_y = (np.arange(n1) + 0.5, np.arange(n1), np.arange(n1) + 0.5)
+            centre_z = (np.arange(n2) + 0.5, np.arange(n2) + 0.5, np.arange(n2))
+            closed = tuple(np.broadcast_to((yc[:, None] - self.cy) ** 2
+                                           + (zc[None, :] - self.cz) ** 2 > self.radius**2,
+                                           self.shape).copy()
+                           for yc, zc in zip(centre_y, centre_z, strict=True))
+        elif solid_faces != "wall":
+            raise ValueError(f"unknown solid_faces {solid_faces!r}")
+        return CutCells(volume, aps, phi_min, aperture_min, face_weights, closed)
 
 
 def grid_shifts(count: int) -> np.ndarray:

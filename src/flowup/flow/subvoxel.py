@@ -150,22 +150,33 @@ class SphereSurface:
         # right at the node
         ikey = ("inside", d, gshape)
         if ikey not in self._cache:
-            off = [0.5, 0.5, 0.5]
-            off[d] = 0.0
-            inside = inside_spheres(self.centres, self.radii, gshape, tuple(off),
-                                    self.periodic, strict=True, spacing=self.spacing)
-            if not self.periodic:
-                # the spheres are clipped to the box: nothing is inside them outside it
-                for j in range(3):
-                    x = np.arange(gshape[j]) + off[j]
-                    out = (x < self.box_lo[j]) | (x > self.box_hi[j])
-                    view = [None, None, None]
-                    view[j] = slice(None)
-                    inside &= ~out[tuple(view)]
-            self._cache[ikey] = np.flatnonzero(inside.reshape(-1))
+            self._cache[ikey] = np.flatnonzero(self.inside_nodes(d, gshape).reshape(-1))
         dist.reshape(-1)[self._cache[ikey]] = 0.0
         np.clip(dist, self.theta_min, self.theta_max, out=dist)
         return dist
+
+    def inside_nodes(self, d: int, gshape: tuple[int, int, int]) -> np.ndarray:
+        """Face nodes of component ``d`` strictly inside a sphere (the part of it in the
+        box when not periodic): bool array of the face-node shape ``gshape``.
+
+        >>> s = SphereSurface(np.array([[2.0, 2.0, 2.0]]), [1.0], (4, 4, 4))
+        >>> s.inside_nodes(0, (5, 4, 4))[:, 1, 1].tolist()  # faces x = 0 .. 4 at y = z = 1.5
+        [False, False, True, False, False]
+        """
+        gshape = tuple(int(g) for g in gshape)
+        off = [0.5, 0.5, 0.5]
+        off[d] = 0.0
+        inside = inside_spheres(self.centres, self.radii, gshape, tuple(off),
+                                self.periodic, strict=True, spacing=self.spacing)
+        if not self.periodic:
+            # the spheres are clipped to the box: nothing is inside them outside it
+            for j in range(3):
+                x = np.arange(gshape[j]) + off[j]
+                out = (x < self.box_lo[j]) | (x > self.box_hi[j])
+                view = [None, None, None]
+                view[j] = slice(None)
+                inside &= ~out[tuple(view)]
+        return inside
 
 
 def surface_distance(
