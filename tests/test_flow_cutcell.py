@@ -308,7 +308,7 @@ def cut_pipe_error(radius: float, offset=(0.17, -0.11)) -> float:
 def test_pipe_poiseuille_cutcell_second_order():
     """The pipe axis at 4 sub-voxel offsets per radius (the error at one offset wobbles
     with where the wall falls between the nodes): the RMS error falls at order ~2
-    (measured over 8 offsets: RMS 0.36 / 0.23 / 0.14 / 0.033 / 0.025 % at R = 3.3 ..
+    (measured over 8 offsets: RMS 0.37 / 0.23 / 0.14 / 0.033 / 0.025 % at R = 3.3 ..
     13.2 cells, fitted order 2.1, docs/flow.md); subvoxel: +3.2 % at R = 3.3."""
     radii = np.array([3.3, 4.7, 6.6, 9.4, 13.2])
     offsets = grid_shifts(4)[:, 1:]

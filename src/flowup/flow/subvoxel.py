@@ -141,29 +141,31 @@ class SphereSurface:
                                     periodic=self.periodic, box_lo=self.box_lo,
                                     box_hi=self.box_hi, reach=self.theta_max,
                                     spacing=self.spacing)
-            for k in [k for k in self._cache if k[1 if k[0] == "inside" else 0] != d]:
-                del self._cache[k]  # arrays of another component are no longer needed
+            for k in [k for k in self._cache if k[0] != "inside" and k[0] != d]:
+                del self._cache[k]  # distances of another component are no longer needed
             self._cache[(d, e, -sign, gshape)] = both[-sign]
             dist = both[sign]
         dist[np.isinf(dist)] = self.theta_max
         # nodes inside a sphere (between two fluid cell centres on a short chord): wall
         # right at the node
-        ikey = ("inside", d, gshape)
-        if ikey not in self._cache:
-            self._cache[ikey] = np.flatnonzero(self.inside_nodes(d, gshape).reshape(-1))
-        dist.reshape(-1)[self._cache[ikey]] = 0.0
+        dist[self.inside_nodes(d, gshape)] = 0.0
         np.clip(dist, self.theta_min, self.theta_max, out=dist)
         return dist
 
     def inside_nodes(self, d: int, gshape: tuple[int, int, int]) -> np.ndarray:
         """Face nodes of component ``d`` strictly inside a sphere (the part of it in the
-        box when not periodic): bool array of the face-node shape ``gshape``.
+        box when not periodic): bool array of the face-node shape ``gshape``, computed
+        once per component and shared (read-only) with the callers (:meth:`theta`,
+        :func:`flowup.flow.cutcell.cut_cells`).
 
         >>> s = SphereSurface(np.array([[2.0, 2.0, 2.0]]), [1.0], (4, 4, 4))
         >>> s.inside_nodes(0, (5, 4, 4))[:, 1, 1].tolist()  # faces x = 0 .. 4 at y = z = 1.5
         [False, False, True, False, False]
         """
         gshape = tuple(int(g) for g in gshape)
+        key = ("inside", d, gshape)
+        if key in self._cache:
+            return self._cache[key]
         off = [0.5, 0.5, 0.5]
         off[d] = 0.0
         inside = inside_spheres(self.centres, self.radii, gshape, tuple(off),
@@ -176,6 +178,8 @@ class SphereSurface:
                 view = [None, None, None]
                 view[j] = slice(None)
                 inside &= ~out[tuple(view)]
+        inside.flags.writeable = False
+        self._cache[key] = inside
         return inside
 
 
