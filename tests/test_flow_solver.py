@@ -184,6 +184,26 @@ def test_periodic_packing_with_closed_pores_converges_first_time():
     assert len(res.attempts) == 1 and "failed" not in res.attempts[0], res.attempts
 
 
+def test_periodic_pressure_hierarchy_is_float64():
+    """A dense periodic packing (porosity 0.17, 64^3): the Schur matrix is singular but for
+    one pinned cell per component, and the coarse candidates keep that near-null space on
+    the coarse levels. In float32 their entries round it away and BiCGStab makes no
+    progress at all (residual 1.0 after 40 iterations, measured; cutcell and the DEM
+    packing cube stagnated the same way); the float64 pressure hierarchy converges in 24."""
+    from flowup.flow.precond import BlockPreconditioner
+    from flowup.flow.subvoxel import sphere_fluid
+
+    rng = np.random.default_rng(4)
+    n = 64
+    fluid = sphere_fluid(rng.uniform(0, n, (800, 3)), rng.uniform(3.84, 6.4, 800),
+                         (n, n, n), periodic=True)
+    res = solve_periodic(fluid, 0, tol=1e-6, fallback=False)
+    assert res.converged and res.iterations <= 40, (res.iterations, res.residual)
+    pc = BlockPreconditioner.build(mac.assemble(mac.wrapping(fluid), None))
+    assert pc.pressure.levels[1].A.dtype == np.float64
+    assert pc.velocity[0].levels[1].A.dtype == np.float32  # the others stay float32
+
+
 def test_cell_centred_and_io_roundtrip(tmp_path, packing):
     r = solve_stokes(packing, 0, voxel_size=1e-5, viscosity=1e-3, inflow_velocity=1e-3)
     cc = cell_centred_velocity(*r.velocity)
