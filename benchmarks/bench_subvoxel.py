@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="cutcell flux weights (flowup.flow.cutcell.FACE_WEIGHTS)")
     ap.add_argument("--solid-faces", choices=list(SOLID_FACES), default="closed",
                     help="cutcell faces whose centre lies in a sphere (closed, default; "
-                    "wall: the scheme before 2026-12-22; flowup.flow.cutcell.SOLID_FACES)")
+                    "wall: the earlier scheme; flowup.flow.cutcell.SOLID_FACES)")
     args = ap.parse_args(argv)
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]

@@ -12,13 +12,13 @@ variant takes the geometry of the continuity equation from the spheres as well:
   clipped to the sample box as in :class:`~flowup.flow.subvoxel.SphereSurface`);
 * **pressure unknowns** in every cell with ``phi >= phi_min``, face-connected through
   faces with ``a >= a_min`` (to the outlet in inflow mode);
-* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells
-  whose centre lies outside every sphere; the unknown is the velocity at the face centre
-  and its flux through the face is the midpoint rule, ``u`` per unit face area
+* **velocity unknowns** on every face with ``a >= a_min`` between two pressure cells,
+  unless the face's own centre lies inside a sphere (``solid_faces = "closed"``,
+  default: the velocity at that point is zero; ``"wall"``, the earlier scheme, keeps an
+  unknown there with the wall at its node); the unknown is the velocity at the face
+  centre and its flux through the face is the midpoint rule, ``u`` per unit face area
   (``face_weights = "midpoint"``, default), so the apertures only decide which faces and
-  cells exist; a face whose centre is inside a sphere is closed (``solid_faces =
-  "closed"``, default: the velocity at that point is zero; ``"wall"`` keeps an unknown
-  there with the wall at its node, the scheme before 2026-12-22);
+  cells exist;
 * **continuity** is the balance of those fluxes, ``sum w (u_hi - u_lo)`` with the face
   weights ``w`` (1, or the aperture ``a`` with ``face_weights = "aperture"``); the
   gradient is its negative transpose, so the saddle-point matrix stays symmetric and the
@@ -146,7 +146,7 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
         As in :class:`CutCells`.
     solid_faces : str
         Open faces whose centre lies inside a sphere (:data:`SOLID_FACES`): ``"closed"``
-        (default) or ``"wall"`` (the scheme before 2026-12-22).
+        (default) or ``"wall"`` (the earlier scheme, docs/flow.md "Closed faces").
 
     Returns
     -------
