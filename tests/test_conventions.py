@@ -347,6 +347,7 @@ def test_K_artifacts_record_conventions_through_table_and_summary(tmp_path):
     table = build_table([record_from_conductivity(q, "A") for q in paths])
     assert list(table["conventions"]) == ["as-printed", "hybge-flow3d"]
     assert table.columns[-1] == "conventions"
+    assert list(table["boundary"]) == ["staircase", "staircase"]  # write_conductivity's default
     comp = write_comparison(tmp_path / "c.h5", tmp_path / "c.csv", arts)
     k = [a["K_diag"][0] for a in arts]
     assert comp["K11_factor"].tolist() == pytest.approx([1.0, k[1] / k[0]])

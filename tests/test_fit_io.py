@@ -163,6 +163,19 @@ def test_read_fit_errors_name_the_file(tmp_path):
         read_fit(bad)
 
 
+def test_boundary_and_conventions_are_the_last_text_columns(tmp_path):
+    """The flow boundary and the conventions of each row's K, last, survive the CSV."""
+    from flowup.fit.io import read_fit_table
+
+    recs = [{**r, "boundary": "cutcell", "conventions": "as-printed"} for r in _records()]
+    df = build_table(recs)
+    assert list(df.columns) == [*TABLE_COLUMNS, "boundary", "conventions"]
+    csv, _ = write_table(df, tmp_path / "t.csv", tmp_path / "t.h5", provenance())
+    back = read_fit_table(csv)
+    assert back["boundary"].tolist() == ["cutcell"] * len(recs)
+    assert list(back.columns) == list(df.columns)
+
+
 def test_read_fit_table_round_trip(tmp_path):
     from flowup.fit.io import read_fit_table
 

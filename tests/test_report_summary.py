@@ -221,6 +221,14 @@ def test_case_comparison_shows_the_whole_grid_porosity(paper_dir):
     assert "(whole grid before trimming: " in doc
 
 
+def test_case_paragraph_names_the_flow_boundary(paper_dir):
+    from flowup.report.paper import load_reference
+
+    t = paper_table(S.table_frame("A").assign(boundary="cutcell", conventions="as-printed"))
+    doc = build_summary({"A": t}, {}, load_reference(paper_dir)).to_markdown()
+    assert "K conventions: as-printed (docs/upscale.md). Flow boundary: cutcell" in doc
+
+
 def test_table2_labels_a_case_solved_along_some_axes(paper_dir):
     """A case with flow.axes [x] has a K11 fit, not the mean of three: Table 2 says so."""
     from flowup.report.summary import ck_comparison

@@ -117,6 +117,9 @@ def test_cutcell_boundary_solves_on_its_own_mask(run):
     c = read_artifact(run / "results/C/flow/stokes_01_x.h5")
     a = read_artifact(run / "results/A/flow/stokes_01_x.h5")
     assert c.attrs["boundary"] == "cutcell"
+    # the K artifacts say which boundary made them (the fit table and summary show it)
+    assert read_artifact(run / "results/C/upscale/K_01.h5").attrs["boundary"] == "cutcell"
+    assert read_artifact(run / "results/A/upscale/K_01.h5").attrs["boundary"] == "staircase"
     assert (np.asarray(c["slices/x/fluid"]).sum() > np.asarray(a["slices/x/fluid"]).sum())
     kc = float(read_artifact(run / "results/C/upscale/K_01.h5")["K_diag"][0])
     ks = float(read_artifact(run / "results/S/upscale/K_01.h5")["K_diag"][0])

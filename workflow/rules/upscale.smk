@@ -29,6 +29,7 @@ rule upscale_K:
         pore=lambda w: chain_cfg(w)["pore"],
         snapshot=lambda w: snapshot_info(w.case, w.snap),
         conventions=lambda w: chain_cfg(w)["conventions"],
+        boundary=lambda w: chain_cfg(w)["flow"]["boundary"],
         version=VERSION,
         stage="upscale",
     resources:

@@ -66,7 +66,7 @@ write_conductivity(
     sm.output[0], up, info, porosity=meta["porosity"], viscosity=meta["viscosity"],
     box_length=box_length, inset=cfg["inset"], snapshot=dict(sm.params.snapshot),
     porosity_rule_I=meta["porosity_rule_I"], formula=cfg["formula"],
-    conventions=sm.params.conventions,
+    conventions=sm.params.conventions, boundary=sm.params.boundary,
     provenance_attrs=provenance(
         case=sm.wildcards.case, wildcards=dict(sm.wildcards.items()),
         config={"upscale": cfg, "pore": dict(sm.params.pore)},

@@ -67,6 +67,9 @@ OPTIONAL_COLUMNS = ("porosity_rule_I",)
 #: Optional text column, last: the conventions that produced the row's K
 #: (``as-printed``, ``hybge-flow3d`` or ``mixed(...)``; docs/upscale.md)
 CONVENTIONS_COLUMN = "conventions"
+#: Optional text column, before ``conventions``: the ``flow.boundary`` of the row's solves
+#: (``staircase``, ``subvoxel``, ``cutcell``; docs/flow.md)
+BOUNDARY_COLUMN = "boundary"
 _UNITS = {
     "case": "1",
     "snap": "1",
@@ -80,6 +83,7 @@ _UNITS = {
     "converged_x": "1",
     "converged_y": "1",
     "converged_z": "1",
+    "boundary": "1",
     "conventions": "1",
 }
 _ALIASES = {"load_kPa": "load_kpa", "phase": "branch", "load": "load_kpa"}
@@ -102,7 +106,8 @@ def build_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
         ``K`` (3x3 tensor, or 3 diagonal values, in m^2/(Pa s); off-diagonals NaN when only
         the diagonal is given), ``converged`` (bool, or 3 per-axis bools x, y, z); optional
         ``removal_set`` (int, 0 = none), ``case`` (str), ``snap`` (str), ``porosity_rule_I``
-        (float), ``conventions`` (str, written as the last column).
+        (float), ``boundary`` (str) and ``conventions`` (str), written as the last two
+        columns.
 
     Returns
     -------
@@ -146,15 +151,15 @@ def build_table(records: Iterable[Mapping[str, Any]]) -> pd.DataFrame:
             row[name] = float(K[i, j])
         row["converged"] = bool(conv.all())
         row["converged_x"], row["converged_y"], row["converged_z"] = (bool(c) for c in conv)
-        if CONVENTIONS_COLUMN in rec:
-            row[CONVENTIONS_COLUMN] = str(rec[CONVENTIONS_COLUMN])
+        for name in (BOUNDARY_COLUMN, CONVENTIONS_COLUMN):
+            if name in rec:
+                row[name] = str(rec[name])
         rows.append(row)
     optional = [c for c in OPTIONAL_COLUMNS if any(c in r for r in rows)]
     cols = list(TABLE_COLUMNS)
     for c in optional:
         cols.insert(cols.index("porosity") + 1, c)
-    if any(CONVENTIONS_COLUMN in r for r in rows):
-        cols.append(CONVENTIONS_COLUMN)
+    cols += [c for c in (BOUNDARY_COLUMN, CONVENTIONS_COLUMN) if any(c in r for r in rows)]
     return pd.DataFrame(rows, columns=cols)
 
 
@@ -237,7 +242,7 @@ def normalize_columns(df: pd.DataFrame, source: str = "table") -> pd.DataFrame:
             f"{source}: missing column(s) {missing} (has: {list(df.columns)}); "
             "need porosity, K11, K22, K33 (or K11_e7... scaled by 1e7)"
         )
-    for col in ("branch", "case", "snap", "conventions"):
+    for col in ("branch", "case", "snap", BOUNDARY_COLUMN, CONVENTIONS_COLUMN):
         if col in out.columns:
             out[col] = pd.Series(
                 [None if pd.isna(v) else str(v) for v in out[col]], index=out.index, dtype=object
@@ -271,7 +276,7 @@ def read_table(path: str | os.PathLike) -> pd.DataFrame:
 
 
 #: Text columns of a written table (read back as str, so that snap ``01`` stays ``01``).
-_TEXT_COLUMNS = ("case", "snap", "branch", CONVENTIONS_COLUMN)
+_TEXT_COLUMNS = ("case", "snap", "branch", BOUNDARY_COLUMN, CONVENTIONS_COLUMN)
 
 
 def read_fit_table(path: str | os.PathLike) -> pd.DataFrame:
@@ -532,4 +537,6 @@ def record_from_conductivity(path: str | os.PathLike, case: str = "") -> dict[st
         "converged": conv,
         # artifacts written before the key existed were all made with the printed formulas
         "conventions": str(art.attrs.get("conventions", "as-printed")),
+        # ... and with the rule-I (staircase) walls
+        "boundary": str(art.attrs.get("boundary", "staircase")),
     }

@@ -223,6 +223,9 @@ def _ratio_summary(table: pd.DataFrame | None, paper_rows: pd.DataFrame) -> str:
     if "conventions" in table.columns:
         names = sorted({str(c) for c in table["conventions"].dropna()})
         conv = f" K conventions: {', '.join(names)} (docs/upscale.md)." if names else ""
+    if "boundary" in table.columns:
+        names = sorted({str(c) for c in table["boundary"].dropna()})
+        conv += f" Flow boundary: {', '.join(names)} (docs/flow.md)." if names else ""
     return (
         f"{len(m)} snapshots match the paper; porosity ratio flowup/paper "
         f"{fmt(np.median(pr), 4, 'f')} (median, range {fmt(pr.min(), 4, 'f')}-"

@@ -130,6 +130,7 @@ def write_conductivity(
     porosity_rule_I: float = float("nan"),
     formula: str = "eq19",
     conventions: str = "as-printed",
+    boundary: str = "staircase",
 ) -> Path:
     """Write ``K_{snap}.h5``.
 
@@ -156,6 +157,9 @@ def write_conductivity(
     conventions : str
         Label of the conventions of the whole chain (``flowup.config.conventions_label``;
         root attribute ``conventions``).
+    boundary : str
+        ``flow.boundary`` of the solves (``staircase``, ``subvoxel`` or ``cutcell``; root
+        attribute ``boundary``).
     """
     attrs: dict[str, Any] = dict(snapshot or {})
     attrs.update(
@@ -170,6 +174,7 @@ def write_conductivity(
         condition=float(up.conductivity.condition),
         formula=str(formula),
         conventions=str(conventions),
+        boundary=str(boundary),
     )
     return write_artifact(
         path,
