@@ -384,9 +384,10 @@ def test_bcc_array_cutcell_self_convergence(c):
 def test_simple_cubic_cutcell_any_placement(n):
     """The sphere moved off the grid node by sub-voxel shifts (the reference K does not
     depend on where it sits): cutcell is within 3 % of Zick & Homsy for every c >= 0.1
-    and each of 8 shifts at 12 and 16 cells per period (measured at most 1.55 % / 0.82 %,
-    docs/flow.md); here the three densest arrays, where subvoxel reaches 5.4 / 7.1 % at
-    12 cells and staircase 38 %, and 4 shifts, to keep the test short."""
+    and each of 8 shifts at 12 and 16 cells per period (measured at most 1.53 % / 0.81 %
+    with the closed faces, docs/flow.md); here the three densest arrays, where subvoxel
+    reaches 5.4 / 7.1 % at 12 cells and staircase 38 %, and 4 shifts, to keep the test
+    short."""
     worst = max(abs(sc_error_cut(n, c, shift)) for c in (0.216, 0.343, 0.45)
                 for shift in grid_shifts(4))
     assert worst < (0.02 if n == 12 else 0.01)
