@@ -119,7 +119,11 @@ class AMGCycle:
             Gauss-Seidel sweeps before and after the coarse correction.
         singular : bool
             The matrix is only semi-definite (consistent right-hand sides assumed); the
-            coarsest level is then solved with a pseudo-inverse.
+            coarsest level is then solved with a pseudo-inverse, and the hierarchy is
+            kept in float64 whatever ``dtype`` says: its coarse levels keep the null space
+            (the aggregate-norm candidates), and float32 entries round its small
+            eigenvalues into indefinite ones (BiCGStab stagnated at 1e-2 on a periodic
+            packing; docs/flow.md "Periodic mode").
         share_fine : bool
             Keep the caller's float64 matrix as the finest level (no float32 copy: less
             memory, somewhat more traffic in the finest smoothing sweeps). The caller must
@@ -132,6 +136,8 @@ class AMGCycle:
         """
         t0 = time.perf_counter()
         A = sp.csr_matrix(A, dtype=np.float64)
+        if singular:
+            dtype = np.float64
         if method == "sa":
             mats, info = _sa_setup(A, dtype=dtype, share_fine=share_fine, **options)
             levels = [_Level(A=m[0], R=m[1]) for m in mats]

@@ -73,6 +73,19 @@ SOLID_FACES: dict[str, str] = {
 _CHUNK = 1 << 19
 
 
+def check_solid_faces(solid_faces: str) -> str:
+    """``solid_faces`` if it is a key of :data:`SOLID_FACES`, else a ValueError naming
+    the choices (:func:`cut_cells` and the test geometries share it).
+
+    >>> check_solid_faces("closed")
+    'closed'
+    """
+    if solid_faces not in SOLID_FACES:
+        raise ValueError(f"unknown solid_faces {solid_faces!r}; choose from "
+                         f"{list(SOLID_FACES)}")
+    return solid_faces
+
+
 @dataclass(frozen=True)
 class CutCells:
     """Fluid fractions of the cells and faces of a grid (cut-cell continuity).
@@ -154,9 +167,7 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
     """
     if samples < 1:
         raise ValueError(f"samples must be >= 1, got {samples!r}")
-    if solid_faces not in SOLID_FACES:
-        raise ValueError(f"unknown solid_faces {solid_faces!r}; choose from "
-                         f"{list(SOLID_FACES)}")
+    check_solid_faces(solid_faces)
     if not (0.0 < phi_min <= 1.0 and 0.0 < aperture_min <= 1.0):
         raise ValueError(f"need 0 < phi_min, aperture_min <= 1, got {phi_min!r}, "
                          f"{aperture_min!r}")

@@ -153,7 +153,7 @@ class PipeSurface:
         :func:`flowup.flow.cutcell.cut_cells` gives them for spheres (periodic cell:
         ``n_d`` faces along ``d``; ``solid_faces="closed"``: the faces whose centre lies
         outside the pipe are closed)."""
-        from flowup.flow.cutcell import CutCells
+        from flowup.flow.cutcell import CutCells, check_solid_faces
 
         s = int(samples)
         sub = (np.arange(s) + 0.5) / s
@@ -171,15 +171,13 @@ class PipeSurface:
         aps = tuple(np.broadcast_to(a, self.shape).astype(np.float32)
                     for a in (cross, on_y, on_z))
         closed = None
-        if solid_faces == "closed":
+        if check_solid_faces(solid_faces) == "closed":
             centre_y = (np.arange(n1) + 0.5, np.arange(n1), np.arange(n1) + 0.5)
             centre_z = (np.arange(n2) + 0.5, np.arange(n2) + 0.5, np.arange(n2))
             closed = tuple(np.broadcast_to((yc[:, None] - self.cy) ** 2
                                            + (zc[None, :] - self.cz) ** 2 > self.radius**2,
                                            self.shape).copy()
                            for yc, zc in zip(centre_y, centre_z, strict=True))
-        elif solid_faces != "wall":
-            raise ValueError(f"unknown solid_faces {solid_faces!r}")
         return CutCells(volume, aps, phi_min, aperture_min, face_weights, closed)
 
 

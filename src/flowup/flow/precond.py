@@ -55,7 +55,7 @@ PRECOND_DEFAULTS: dict = {
     # W = diag(A^-1 1) is always computed with the symmetric (1, 1) cycle (CG needs it).
     "velocity_sweeps": (0, 2),
     "pressure_sweeps": (0, 2),
-    "float32": True,  # hierarchies in float32 (the pressure one of periodic mode: float64)
+    "float32": True,  # hierarchies in float32 (a singular one stays float64: AMGCycle)
     "share_fine": True,  # velocity AMG smooths on the system's float64 blocks (no copy)
     "store_prolongation": False,  # True: keep P in CSR besides R (before issue 13)
 }
@@ -118,11 +118,9 @@ class BlockPreconditioner:
         singular = system.pinned_cells.size > 0
         timings["schur_matrix"] = time.perf_counter() - t
         t = time.perf_counter()
-        # periodic mode: S is singular but for one pinned cell per component, and its coarse
-        # operators keep that near-null space (flowup.flow.amg's coarse candidates); float32
-        # entries round it away (indefinite coarse levels: BiCGStab stagnates at 1e-2 on
-        # the periodic packing cube, 8 iterations in float64; docs/flow.md "Solver")
-        pre = AMGCycle.build(S, dtype=np.float64 if singular else dtype, singular=singular,
+        # periodic mode: S is singular (one pinned cell per component), so AMGCycle keeps
+        # its hierarchy in float64
+        pre = AMGCycle.build(S, dtype=dtype, singular=singular,
                              store_prolongation=bool(opts["store_prolongation"]),
                              **opts["pressure_amg"])
         pre.cycle = opts["pressure_cycle"]
