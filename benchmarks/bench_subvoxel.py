@@ -8,7 +8,9 @@ previous N, iterations, wall and CPU time, peak RSS, and below it where the time
 (the sphere geometry: surface and cut-cell fractions; assembly, preconditioner set-up,
 Krylov iterations) with the solver's peak RSS per phase; then the observed order of
 consecutive grid triples and the time and memory ratios against staircase (same process,
-same domain; under load the absolute times are upper bounds, the ratios are the figures).
+same domain; under load the absolute times are upper bounds, the ratios are the figures),
+and the kernel's peak RSS of the whole process (one size and boundary per process for a
+configuration's exact peak).
 Run by hand inside the heavy-job lock, e.g.::
 
     OMP_NUM_THREADS=1 flock /tmp/flowup-heavy.lock .venv/bin/python \\
@@ -37,7 +39,7 @@ from flowup.flow.cutcell import (  # noqa: E402
     boundary_options,
 )
 from flowup.flow.mac import SURFACE_SCHEMES  # noqa: E402
-from flowup.flow.memory import PeakRSS  # noqa: E402
+from flowup.flow.memory import PeakRSS, peak_rss_mb  # noqa: E402
 from flowup.flow.subvoxel import domain_surface  # noqa: E402
 from flowup.pore import pore_geometry, voxel_grid, voxelize  # noqa: E402
 from flowup.upscale import SolveFields, upscale  # noqa: E402
@@ -77,6 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--solid-faces", choices=list(SOLID_FACES), default="closed",
                     help="cutcell faces whose centre lies in a sphere (closed, default; "
                     "wall: the earlier scheme; flowup.flow.cutcell.SOLID_FACES)")
+    ap.add_argument("--keep-dead-ends", action="store_true",
+                    help="keep the flux-free dead-end cells in the system (the solver "
+                    "before 2026-12-22, 14:00 UTC; the default eliminates them exactly)")
     args = ap.parse_args(argv)
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]
@@ -117,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             geometry_cpu = time.process_time() - c0
             if surface is not None:
                 opts["surface_scheme"] = args.surface_scheme
+            if args.keep_dead_ends:
+                opts["eliminate_dead_ends"] = False
             phases: list[str] = []
             res = solve_stokes(fluid, axis, voxel_size=h, log=_keep_phase_peaks(phases),
                                **opts)
@@ -162,6 +169,10 @@ def main(argv: list[str] | None = None) -> int:
               "later, so their process peak bounds the memory they need):")
     for n, b, tr, mr in ratios:
         print(f"  N = {n}: {b} / staircase: CPU time x{tr:.3f}, process peak RSS x{mr:.3f}")
+    # the kernel's high-water mark: exact, where the sampled phase peaks above can miss a
+    # short spike (they move by up to ~100 MB between identical runs); it covers the whole
+    # process, so it is one configuration's peak when one size and boundary ran
+    print(f"\nprocess peak RSS (kernel, whole run): {peak_rss_mb():.0f} MB")
     return 0
 
 

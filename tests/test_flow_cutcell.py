@@ -271,6 +271,98 @@ def test_decoupled_unknowns_are_eliminated_exactly():
                 mac.unpack(red, np.zeros(red.n))  # which force the eliminated rows feel
 
 
+def test_dead_ends_are_eliminated_exactly():
+    """Flux-free cells (one open face, then the branches they end; many with closed
+    faces) leave the system without changing the pressure or a face velocity (direct
+    solves against ``eliminate_dead_ends=False``), in periodic and inflow mode, with cut
+    cells and on a staircase mask; the removed cells keep their place in ``active`` and
+    get their pressure back, their faces carry exactly zero."""
+    import scipy.sparse.linalg as spla
+
+    c, r = random_spheres(30, 16.0, 5)
+    cases = [(SphereSurface(c, r, (16, 16, 16), periodic=True), None),
+             (SphereSurface(c + [2.0, 0, 0], r, (20, 16, 16), box_lo=(2.0, 0.0, 0.0)), 0)]
+    rng = np.random.default_rng(0)
+    stair = rng.random((14, 12, 12)) > 0.35
+    systems = []
+    for surf, axis in cases:
+        cut = cut_cells(surf)
+        for fw in ("midpoint",) if axis is None else ("midpoint", "aperture"):
+            ap = CutCells(cut.volume, cut.apertures, face_weights=fw,
+                          closed=cut.closed).open_apertures()
+            kw = dict(surface=surf, apertures=ap)
+            systems.append((cut.fluid, axis, kw))
+    systems += [(stair, 0, {}), (mac.wrapping(stair), None, {})]
+    layered = False
+    for fluid, axis, kw in systems:
+        full = mac.assemble(fluid, axis, eliminate_dead_ends=False, **kw)
+        red = mac.assemble(fluid, axis, **kw)
+        de = red.dead_ends
+        assert full.dead_ends is None and de is not None
+        def faces(system):  # velocity unknowns, the decoupled eliminated ones included
+            el = system.eliminated
+            return system.n_u + (0 if el is None else el.diagonal.size)
+
+        assert red.n_p == full.n_p - de.cells.size
+        assert faces(red) == faces(full) - de.cells.size
+        assert np.array_equal(red.active, full.active)
+        layered |= int(de.layer.max()) >= 1
+        solve_full, solve_red = (spla.splu(x.to_csr().tocsc(), permc_spec="COLAMD").solve
+                                 for x in (full, red))
+        for direction in ((0, 1, 2) if axis is None else (None,)):
+            if axis is None:
+                bf, br = mac.periodic_rhs(full, direction), mac.periodic_rhs(red, direction)
+            else:
+                bf, br = full.rhs, red.rhs
+            pf, vf = mac.unpack(full, solve_full(bf), direction)
+            pr, vr = mac.unpack(red, solve_red(br), direction)
+            assert np.array_equal(np.isnan(pr), np.isnan(pf))
+            np.testing.assert_allclose(pr, pf, rtol=1e-9, atol=1e-9 * np.nanmax(abs(pf)))
+            for a, b in zip(vr, vf, strict=True):
+                np.testing.assert_allclose(a, b, rtol=0, atol=1e-10 * abs(vf[0]).max())
+            for d in range(3):  # the removed faces carry nothing
+                assert not vr[d].reshape(-1)[de.faces[de.block == d]].any()
+        if axis is None:
+            with pytest.raises(ValueError, match="direction"):
+                mac.unpack(red, np.zeros(red.n))
+    assert layered  # some branches were peeled in more than one layer
+
+
+def test_dead_ends_do_not_change_the_iterative_solve():
+    """The solver with and without the dead-end elimination gives the same K (inflow
+    mode, closed faces, Krylov solves), the eliminated one with fewer unknowns."""
+    c, r = random_spheres(30, 16.0, 5)
+    surf = SphereSurface(c + [2.0, 0, 0], r, (20, 16, 16), box_lo=(2.0, 0.0, 0.0))
+    cut = cut_cells(surf)
+    runs = [solve_stokes(cut.fluid, 0, surface=surf, cut=cut, tol=1e-10,
+                         eliminate_dead_ends=flag) for flag in (True, False)]
+    assert all(x.converged for x in runs)
+    assert runs[0].n_unknowns < runs[1].n_unknowns
+    np.testing.assert_allclose(runs[0].pressure, runs[1].pressure, rtol=1e-7,
+                               atol=1e-7 * np.nanmax(abs(runs[1].pressure)))
+    for a, b in zip(runs[0].velocity, runs[1].velocity, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * abs(runs[1].velocity[0]).max())
+
+
+def test_dead_end_cells_peel_a_branch_layer_by_layer():
+    """A three-cell side branch off a duct is peeled from its tip (layers 0, 1, 2), the
+    inlet layer and the duct stay; without the inlet rule the whole duct would go."""
+    fluid = np.zeros((5, 5, 3), dtype=bool)
+    fluid[:, 1, 1] = True
+    fluid[2, 2:5, 1] = True  # branch along y from the duct cell (2, 1, 1)
+    dead, faces = mac.dead_end_cells(fluid, 0)
+    assert np.argwhere(dead).tolist() == [[2, 2, 1], [2, 3, 1], [2, 4, 1]]
+    # faces of component 1 at y = 2, 3, 4 (below each branch cell), the tip first
+    at = np.ravel_multi_index(([2, 2, 2], [2, 3, 4], [1, 1, 1]), (5, 6, 3))
+    assert faces[1].index.tolist() == at.tolist()
+    assert faces[1].layer.tolist() == [2, 1, 0] and faces[1].high.all()
+    assert faces[0].index.size == faces[2].index.size == 0
+    s = mac.assemble(fluid, 0)
+    assert s.dead_ends.layer.tolist() == [2, 1, 0]  # recovered from the duct outwards
+    p, vel = mac.unpack(s, _direct(s, s.rhs))
+    assert np.isfinite(p[2, 2:5, 1]).all() and not vel[1][2, 2:5, 1].any()
+
+
 def test_eliminated_unknowns_do_not_change_the_iterative_solve():
     """The Krylov solve with the eliminated system (pressure block in the operator, exact
     conductances in the preconditioner's Schur matrix) gives the K of the full system."""

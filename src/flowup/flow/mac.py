@@ -144,6 +144,9 @@ class MacSystem:
     eliminated : Eliminated or None
         Velocity unknowns taken out of the linear system exactly
         (:class:`Eliminated`); None: none.
+    dead_ends : DeadEnds or None
+        Flux-free cells and their faces taken out of the linear system exactly
+        (:class:`DeadEnds`; they stay in ``active``); None: none.
     """
 
     shape: tuple[int, int, int]
@@ -163,6 +166,7 @@ class MacSystem:
     component: np.ndarray
     aperture: np.ndarray | None = None
     eliminated: Eliminated | None = None
+    dead_ends: DeadEnds | None = None
 
     @property
     def n_u_blocks(self) -> tuple[int, int, int]:
@@ -229,7 +233,7 @@ class Eliminated:
     >>> fluid = np.zeros((3, 3, 3), dtype=bool)
     >>> fluid[:, 1, 1] = True  # a duct along x ...
     >>> fluid[1, 2, 1] = True  # ... with a one-cell pocket whose face touches no other face
-    >>> s = assemble(fluid, 0)
+    >>> s = assemble(fluid, 0, eliminate_dead_ends=False)  # (else a DeadEnds cell)
     >>> s.eliminated.n_blocks, s.n_u, s.n_p
     ((0, 1, 0), 3, 4)
 
@@ -285,23 +289,133 @@ class Eliminated:
         return out
 
 
-def _decoupled(a: sp.csr_matrix) -> np.ndarray:
+@dataclass(frozen=True)
+class DeadEnds:
+    """Flux-free cells that :func:`assemble` takes out of the linear system exactly.
+
+    A cell whose only velocity face is one face (:func:`dead_end_cells`) forces that
+    face's velocity to zero by its continuity row; the face's momentum row then fixes the
+    cell's pressure from the rest of the solution. Neither enters any other equation
+    (the zero velocity drops out of its neighbours' rows), so the cell and the face leave
+    the system, layer after layer, and the solution of the remaining system is that of
+    the full one. :func:`unpack` recovers the pressure of the removed cells (last layer
+    first, so each face's other cell is known) and leaves their faces at zero. Unlike
+    the pore stage's ``dead_ends: remove`` (which changes the geometry), the solution does
+    not change. On the cut-cell packing at 200^3 this takes 0.35 M of 3.8 M cells (9 %;
+    staircase: 1.5 %; docs/flow.md "Dead ends are eliminated").
+
+    >>> fluid = np.zeros((4, 3, 3), dtype=bool)
+    >>> fluid[:, 1, 1] = True  # a duct along x ...
+    >>> fluid[1, 2, 1] = fluid[1, 2, 2] = True  # ... with a two-cell side branch
+    >>> s = assemble(fluid, 0)
+    >>> s.n_p, s.dead_ends.cells.size, s.dead_ends.layer.tolist()
+    (4, 2, [1, 0])
+
+    Attributes
+    ----------
+    cells : numpy.ndarray of int64
+        Flat index of each removed cell, in the order of recovery (the last layer first).
+    faces : numpy.ndarray of int64
+        Flat index of its face in the staggered array of component ``block``.
+    block : numpy.ndarray of int8
+        The face's velocity component.
+    layer : numpy.ndarray of int16
+        The peeling layer of :func:`dead_end_cells`.
+    other : numpy.ndarray of int64
+        Flat index of the face's other cell, -1 where there is none (an outlet face).
+    gradient : tuple of 2 numpy.ndarray
+        The face's gradient entries ``(own, other)`` (its row of ``G``).
+    rows : scipy.sparse.csr_matrix
+        The face's viscous row over :attr:`columns`, the unknowns it couples to.
+    columns : numpy.ndarray of int64
+        Those unknowns as ``offset_d + flat face index`` over the three staggered arrays
+        (``offset_d`` the sizes of the arrays before ``d``).
+    rhs, force : numpy.ndarray
+        The row's right-hand side (inflow terms) and its right-hand side per unit body
+        force along its own component (:func:`periodic_rhs`).
+    component : numpy.ndarray of int64
+        Connected-component label (0-based) of each removed cell (periodic mode).
+    """
+
+    cells: np.ndarray
+    faces: np.ndarray
+    block: np.ndarray
+    layer: np.ndarray
+    other: np.ndarray
+    gradient: tuple[np.ndarray, np.ndarray]
+    rows: sp.csr_matrix
+    columns: np.ndarray
+    rhs: np.ndarray
+    force: np.ndarray
+    component: np.ndarray
+
+    def pressure(self, p: np.ndarray, u_columns: np.ndarray,
+                 direction: int | None = None) -> np.ndarray:
+        """``p`` (flat over all cells) with the removed cells' pressures filled in, from
+        the unknowns' values at :attr:`columns` (interstitial, not superficial) and, in
+        periodic mode, the body-force ``direction``."""
+        if direction is None:
+            b = self.rhs
+        else:
+            b = np.where(self.block == direction, self.force, 0.0)
+        r = b - self.rows @ u_columns
+        p = p.copy()
+        own, oth = self.gradient
+        start = 0
+        # layers in blocks of equal layer number, the last layer first
+        ends = np.flatnonzero(np.diff(self.layer)) + 1
+        for stop in [*ends.tolist(), self.cells.size]:
+            sl = slice(start, stop)
+            o = self.other[sl]
+            known = np.where(o >= 0, p[np.maximum(o, 0)], 0.0)
+            p[self.cells[sl]] = (r[sl] - oth[sl] * known) / own[sl]
+            start = stop
+        return p
+
+
+def _decoupled(a: sp.csr_matrix, removed: np.ndarray | None = None) -> np.ndarray:
     """Rows of a velocity block that hold their diagonal alone and whose column no other
-    row refers to: unknowns that :func:`assemble` solves for from the pressure."""
+    row refers to: unknowns that :func:`assemble` solves for from the pressure. With
+    ``removed`` rows (and columns) left out first (the dead-end faces of
+    :class:`DeadEnds`, whose velocity is zero)."""
     m = a.shape[0]
     nnz = np.diff(a.indptr)
     refs = np.bincount(a.indices, minlength=m)
     first = a.indices[np.minimum(a.indptr[:-1], max(a.indices.size - 1, 0))]
-    return (nnz == 1) & (refs == 1) & (first == np.arange(m))
+    out = (nnz == 1) & (refs == 1) & (first == np.arange(m))
+    if removed is None or not removed.any():
+        return out
+    # only the neighbours of the removed rows lose couplings (the pattern is symmetric)
+    cand = np.unique(a.indices[_row_entries(a, np.flatnonzero(removed))])
+    cand = cand[~removed[cand]]
+    pos = _row_entries(a, cand)
+    row = np.repeat(np.arange(cand.size), nnz[cand])
+    cols = a.indices[pos]
+    coupled = (cols != cand[row]) & ~removed[cols]
+    out[cand[np.bincount(row[coupled], minlength=cand.size) == 0]] = True
+    return out & ~removed
 
 
-def _kept_block(a: sp.csr_matrix, keep: np.ndarray) -> sp.csr_matrix:
-    """``a[keep][:, keep]`` for ``keep = ~_decoupled(a)``, without scipy's fancy indexing
-    (a fifth of the time): a decoupled row holds its diagonal alone and no other row refers
-    to its column, so dropping its entries and renumbering the columns (a monotone map,
-    which keeps the column order) is the same matrix."""
+def _row_entries(a: sp.csr_matrix, rows: np.ndarray) -> np.ndarray:
+    """Positions in ``a.indices`` / ``a.data`` of the entries of ``rows`` (in order)."""
+    lens = (a.indptr[rows + 1] - a.indptr[rows]).astype(np.int64)
+    starts = a.indptr[rows].astype(np.int64) - (np.cumsum(lens) - lens)
+    return np.repeat(starts, lens) + np.arange(int(lens.sum()), dtype=np.int64)
+
+
+def _kept_block(a: sp.csr_matrix, keep: np.ndarray, columns: bool = False,
+                ) -> sp.csr_matrix:
+    """``a[keep][:, keep]`` without scipy's fancy indexing (a fifth of the time). When
+    only decoupled rows go (``columns`` False), no kept row refers to a dropped column,
+    so dropping the rows' entries is enough; ``columns``: the kept rows' entries in the
+    dropped columns go as well. The columns are renumbered by a monotone map, which
+    keeps their order."""
     nnz = np.diff(a.indptr)
     entries = np.repeat(keep, nnz)
+    if columns:
+        entries &= keep[a.indices]
+        # entries per kept row (every row holds its diagonal, so no segment is empty)
+        nnz = np.add.reduceat(entries.view(np.uint8), a.indptr[:-1], dtype=a.indptr.dtype)
     renumber = (np.cumsum(keep) - 1).astype(a.indices.dtype)
     indptr = np.zeros(int(keep.sum()) + 1, dtype=a.indptr.dtype)
     np.cumsum(nnz[keep], out=indptr[1:])
@@ -481,6 +595,173 @@ def aperture_labels(mask: np.ndarray, apertures) -> tuple[np.ndarray, int]:
     return out.reshape(shape), int(uniq.size)
 
 
+def _face_dofs(act: np.ndarray, d: int, axis: int | None, apertures=None,
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Activity of the cells on the low ("left") and high ("right") side of each face of
+    component ``d`` and the faces that carry a velocity unknown (both sides active, open
+    aperture, not the inlet or a lateral wall), arrays of the distinct-face shape."""
+    nd = act.shape[d]
+    if axis is None:
+        right = act
+        left = np.roll(act, 1, axis=d)
+    else:
+        pad_lo = np.zeros_like(act[_sl(d, 0, 1)])
+        if d == axis:
+            # beyond the outlet: a copy of the last layer, so that outlet faces see only
+            # the cells beside their own half control volume
+            ext = np.concatenate([pad_lo, act, act[_sl(d, nd - 1, nd)]], axis=d)
+        else:
+            ext = np.concatenate([pad_lo, act, pad_lo], axis=d)
+        left = ext[_sl(d, 0, nd + 1)]
+        right = ext[_sl(d, 1, nd + 2)]
+    dof = left & right
+    if apertures is not None:
+        if apertures[d].shape != dof.shape:
+            raise ValueError(f"apertures[{d}] has shape {apertures[d].shape}, "
+                             f"need {dof.shape}")
+        dof &= apertures[d] > 0
+    if axis is not None:
+        dof[_sl(d, 0, 1)] = False  # inlet (Dirichlet) or lateral wall
+        if d != axis:
+            dof[_sl(d, nd, nd + 1)] = False  # lateral wall; for d == axis: outlet
+    return left, right, dof
+
+
+def _cell_faces(dof: np.ndarray, d: int, periodic: bool) -> tuple[np.ndarray, np.ndarray]:
+    """``dof`` of each cell's low face and high face along ``d`` (arrays of the cell
+    shape; views where possible)."""
+    if periodic:
+        return dof, np.roll(dof, -1, axis=d)
+    nd = dof.shape[d] - 1
+    return dof[_sl(d, 0, nd)], dof[_sl(d, 1, nd + 1)]
+
+
+@dataclass(frozen=True)
+class DeadFaces:
+    """The faces of one velocity component that :func:`dead_end_cells` removed."""
+
+    index: np.ndarray  #: flat index into the distinct-face array, ascending
+    layer: np.ndarray  #: peeling layer of each (int16)
+    high: np.ndarray  #: True where its cell is the face's high ("right") cell
+
+    def __repr__(self) -> str:
+        return (f"DeadFaces(index={self.index.tolist()}, layer={self.layer.tolist()}, "
+                f"high={self.high.tolist()})")
+
+
+def dead_end_cells(active: np.ndarray, axis: int | None, apertures=None,
+                   roots: np.ndarray | None = None,
+                   ) -> tuple[np.ndarray, tuple[DeadFaces, DeadFaces, DeadFaces]]:
+    """Active cells that carry no flux: a cell whose only velocity face is one face
+    (a dead end), then the cells that become dead ends once those are gone, and so on.
+
+    Continuity of a cell with a single open face forces that face's velocity to zero,
+    whatever the rest of the solution; its pressure then follows from that face's
+    momentum row. So the cell and the face leave the linear system exactly
+    (:class:`DeadEnds`), and peeling layer after layer removes whole flux-free branches.
+    The inlet layer (inflow mode), whose continuity carries the inflow, is never removed,
+    nor are the ``roots`` (the pinned cells of periodic mode). Faces and cells as in
+    :func:`assemble` (``apertures``: cut-cell faces, open where positive).
+
+    Returns
+    -------
+    dead : numpy.ndarray of bool
+        The flux-free cells.
+    faces : tuple of 3 DeadFaces
+        For each velocity component, the faces that left with them: flat indices into
+        the distinct-face array (ascending), the peeling layer (0, 1, ...) of each, and
+        whether its cell is the face's high ("right") cell.
+
+    >>> active = np.zeros((4, 3, 3), dtype=bool)
+    >>> active[:, 1, 1] = True          # a duct along x ...
+    >>> active[1, 2, 1] = True          # ... with a one-cell side pocket
+    >>> dead, faces = dead_end_cells(active, 0)
+    >>> np.argwhere(dead).tolist(), faces[1]
+    ([[1, 2, 1]], DeadFaces(index=[19], layer=[0], high=[True]))
+    """
+    active = np.asarray(active, dtype=bool)
+    shape = active.shape
+    periodic = axis is None
+    skip = [periodic and shape[d] == 1 for d in range(3)]  # a face onto its own cell
+    dof = [_face_dofs(active, d, axis, apertures)[2] for d in range(3)]
+    count = np.zeros(shape, dtype=np.int8)  # velocity faces of each cell
+    for d in range(3):
+        if not skip[d]:
+            low, high = _cell_faces(dof[d], d, periodic)
+            count += low
+            count += high
+    keep = np.zeros(shape, dtype=bool) if roots is None else np.asarray(roots, bool).copy()
+    if not periodic:
+        keep[_sl(axis, 0, 1)] = True
+    found_faces: list[list[tuple[np.ndarray, int, np.ndarray]]] = [[], [], []]
+    live = active.copy()
+    flat_live, flat_count, flat_keep = live.reshape(-1), count.reshape(-1), keep.reshape(-1)
+    flat_dof = [f.reshape(-1) for f in dof]
+    cand = np.flatnonzero(flat_live & (flat_count == 1) & ~flat_keep)
+    del count
+    k = 0
+    # each layer works on the candidates only: the cells whose face count just fell to 1
+    while cand.size and k < np.iinfo(np.int16).max:
+        ijk = np.unravel_index(cand, shape)
+        found = np.zeros(cand.size, dtype=bool)
+        comp = np.zeros(cand.size, dtype=np.int8)
+        face = np.zeros(cand.size, dtype=np.int64)
+        high = np.zeros(cand.size, dtype=bool)  # the cell is the face's high cell
+        other = np.full(cand.size, -1, dtype=np.int64)
+        for d in range(3):
+            if skip[d]:
+                continue
+            nd = shape[d]
+            fshape = dof[d].shape
+            for step in (0, 1):  # the low face (index i) and the high face (i + 1)
+                idx = list(ijk)
+                fi = ijk[d] + step
+                nb = ijk[d] + (1 if step else -1)  # the cell across that face
+                if periodic:
+                    fi, nb = np.mod(fi, nd), np.mod(nb, nd)
+                    has_nb = np.ones(cand.size, dtype=bool)
+                else:
+                    has_nb = (nb >= 0) & (nb < nd)
+                    fi = np.minimum(fi, fshape[d] - 1)
+                idx[d] = fi
+                at = np.ravel_multi_index(tuple(idx), fshape)
+                hit = flat_dof[d][at] & ~found
+                found |= hit
+                comp[hit], face[hit], high[hit] = d, at[hit], step == 0
+                idx[d] = np.where(has_nb, nb, 0)
+                across = np.ravel_multi_index(tuple(idx), shape)
+                other[hit] = np.where(has_nb[hit], across[hit], -1)
+        # a face that is the only face of both its cells would leave the pair's pressure
+        # undetermined (an isolated flux-free pair): keep both
+        key = comp.astype(np.int64) * (1 << 40) + face
+        uniq, inverse, n_use = np.unique(key, return_inverse=True, return_counts=True)
+        clash = n_use[inverse.reshape(-1)] > 1
+        if clash.any():
+            flat_keep[cand[clash]] = True
+            cand, comp, face, high, other = (a[~clash] for a in (cand, comp, face, high,
+                                                                  other))
+        for d in range(3):
+            m = comp == d
+            flat_dof[d][face[m]] = False
+            found_faces[d].append((face[m], k, high[m]))
+        flat_live[cand] = False
+        nbrs = other[other >= 0]
+        np.subtract.at(flat_count, nbrs, np.int8(1))
+        nbrs = np.unique(nbrs)
+        cand = nbrs[flat_live[nbrs] & (flat_count[nbrs] == 1) & ~flat_keep[nbrs]]
+        k += 1
+    out = []
+    for d in range(3):
+        parts = found_faces[d]
+        index = np.concatenate([f for f, _, _ in parts]) if parts else np.zeros(0, np.int64)
+        lay = (np.concatenate([np.full(f.size, k, dtype=np.int16) for f, k, _ in parts])
+               if parts else np.zeros(0, np.int16))
+        hi = np.concatenate([h for _, _, h in parts]) if parts else np.zeros(0, bool)
+        order = np.argsort(index, kind="stable")
+        out.append(DeadFaces(index[order], lay[order], hi[order]))
+    return active & ~live, tuple(out)
+
+
 def _take(a: np.ndarray, d: int, start: int, stop: int) -> np.ndarray:
     return a[_sl(d, start, stop)]
 
@@ -526,6 +807,7 @@ def assemble(
     apertures: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     eliminate: bool = True,
     surface_scheme: str = "auto",
+    eliminate_dead_ends: bool = True,
 ) -> MacSystem:
     """Assemble the dimensionless MAC Stokes system.
 
@@ -562,6 +844,9 @@ def assemble(
     eliminate : bool
         Take the decoupled velocity unknowns out of the system exactly
         (:class:`Eliminated`; default). False: keep every face unknown.
+    eliminate_dead_ends : bool
+        Take the flux-free cells (:func:`dead_end_cells`) and their faces out of the
+        system exactly (:class:`DeadEnds`; default). False: keep them.
     surface_scheme : str
         How the ``surface`` walls enter the viscous rows: a key of
         :data:`SURFACE_SCHEMES`, or ``"auto"`` (default): ``"shortley-weller"`` with
@@ -633,17 +918,29 @@ def assemble(
 
     # pressure numbering (pinned cells removed in periodic mode)
     pinned = np.zeros(0, dtype=ix)
-    active_cells = np.flatnonzero(active.ravel()).astype(ix)
-    aidx = np.full(ncell, -1, dtype=ix)
-    aidx[active_cells] = np.arange(active_cells.size, dtype=ix)
-    component = np.zeros(active_cells.size, dtype=ix)
     if periodic:
         flat_lab = lab.ravel()  # the wrapping components, labelled above
         order = np.flatnonzero(flat_lab)
         _, first = np.unique(flat_lab[order], return_index=True)
         pinned = order[first].astype(ix)
+    # flux-free cells leave the system (DeadEnds); "live" cells carry the unknowns
+    live, dead_faces = active, None
+    if eliminate_dead_ends:
+        roots = np.zeros(ncell, dtype=bool)
+        roots[pinned] = True
+        dead, dead_faces = dead_end_cells(active, axis, apertures, roots.reshape(shape))
+        if dead.any():
+            live = active & ~dead
+        else:
+            dead_faces = None
+        del dead, roots
+    active_cells = np.flatnonzero(live.ravel()).astype(ix)
+    aidx = np.full(ncell, -1, dtype=ix)
+    aidx[active_cells] = np.arange(active_cells.size, dtype=ix)
+    component = np.zeros(active_cells.size, dtype=ix)
+    if periodic:
         component = (flat_lab[active_cells] - 1).astype(ix)
-    pmask = active.ravel().copy()
+    pmask = live.ravel().copy()
     pmask[pinned] = False
     pidx = np.full(ncell, -1, dtype=ix)
     pressure_cells = np.flatnonzero(pmask).astype(ix)
@@ -665,6 +962,12 @@ def assemble(
     el_dofs, el_diag, el_rhs, el_force, el_ap, el_left, el_right = ([] for _ in range(7))
     ge_rows, ge_cols, ge_vals = [], [], []
     e_offset = 0
+    # dead-end faces, per block: rows over grid face indices, rhs, force, faces, layers,
+    # own and other cells and their gradient entries
+    de_rows, de_rhs, de_force, de_faces, de_block, de_layer = ([] for _ in range(6))
+    de_own, de_other, de_g_own, de_g_other = ([] for _ in range(4))
+    grid_offset = 0
+    n_faces = sum(int(np.prod(face_shape(shape, d))) for d in range(3))
     cont_rhs = np.zeros(pressure_cells.size)
     cstride = np.array([shape[1] * shape[2], shape[2], 1], dtype=ix)
 
@@ -677,30 +980,7 @@ def assemble(
             gshape[d] = nd
         gshape = tuple(gshape)
         gstride = np.array([gshape[1] * gshape[2], gshape[2], 1], dtype=ix)
-        # activity of the cells on the low ("left") and high ("right") side of each face
-        if periodic:
-            right = act
-            left = np.roll(act, 1, axis=d)
-        else:
-            pad_lo = np.zeros_like(act[_sl(d, 0, 1)])
-            if d == axis:
-                # beyond the outlet: a copy of the last layer, so that outlet faces see only
-                # the cells beside their own half control volume
-                ext = np.concatenate([pad_lo, act, act[_sl(d, nd - 1, nd)]], axis=d)
-            else:
-                ext = np.concatenate([pad_lo, act, pad_lo], axis=d)
-            left = ext[_sl(d, 0, nd + 1)]
-            right = ext[_sl(d, 1, nd + 2)]
-        dof = left & right
-        if apertures is not None:
-            if apertures[d].shape != gshape:
-                raise ValueError(f"apertures[{d}] has shape {apertures[d].shape}, "
-                                 f"need {gshape}")
-            dof &= apertures[d] > 0
-        if not periodic:
-            dof[_sl(d, 0, 1)] = False  # inlet (Dirichlet) or lateral wall
-            if d != axis:
-                dof[_sl(d, nd, nd + 1)] = False  # lateral wall; for d == axis: outlet
+        left, right, dof = _face_dofs(act, d, axis, apertures)
         dofs_g = np.flatnonzero(dof).astype(ix)
         nu = dofs_g.size
         g12 = ix(gshape[1] * gshape[2])
@@ -849,16 +1129,32 @@ def assemble(
             a.sum_duplicates()  # wrapped neighbours: unsorted, duplicates when n_e <= 2
         else:
             a.has_sorted_indices = True
-        alone = _decoupled(a) if eliminate else np.zeros(nu, dtype=bool)
-        keep = ~alone
+        gone = None  # the dead-end faces of this block
+        if dead_faces is not None and dead_faces[d].index.size:
+            at = np.searchsorted(dofs_g, dead_faces[d].index)  # dead faces are dofs
+            gone = np.zeros(nu, dtype=bool)
+            gone[at] = True
+        alone = _decoupled(a, gone) if eliminate else np.zeros(nu, dtype=bool)
+        keep = ~alone if gone is None else ~alone & ~gone
+        if gone is not None:
+            rows_g = _kept_rows(a, gone)
+            de_rows.append(sp.csr_matrix(
+                (rows_g.data, face_dofs[-1][rows_g.indices].astype(np.int64) + grid_offset,
+                 rows_g.indptr), shape=(rows_g.shape[0], n_faces)))
+            del rows_g
+            de_rhs.append(rhs[gone])
+            de_force.append((w * (1.0 if apd is None else apd))[gone])
+            de_faces.append(face_dofs[-1][gone].astype(np.int64))
+            de_block.append(np.full(int(gone.sum()), d, dtype=np.int8))
+            de_layer.append(dead_faces[d].layer)  # both in ascending face order
         el_dofs.append(face_dofs[-1][alone])
         el_diag.append(a.diagonal()[alone])
         el_rhs.append(rhs[alone])
         el_force.append(w[alone] * (1.0 if apd is None else apd[alone]))
         if apd is not None:
             el_ap.append(apd[alone])
-        if alone.any():  # the kept rows and columns only
-            a = _kept_block(a, keep)
+        if not keep.all():  # the kept rows and columns only
+            a = _kept_block(a, keep, columns=gone is not None)
             face_dofs[-1] = face_dofs[-1][keep]
             weights[-1] = w[keep]
             if apd is not None:
@@ -880,6 +1176,14 @@ def assemble(
         cl, cr = aidx[lcell], np.where(rvalid, aidx[rcell], -1)
         fc_left.append(cl[keep])
         fc_right.append(cr[keep])
+        if gone is not None:
+            high = dead_faces[d].high
+            lo_c, hi_c = lcell[gone].astype(np.int64), np.where(rvalid, rcell, -1)[gone]
+            g = area[d] * (1.0 if apd is None else apd[gone])
+            de_own.append(np.where(high, hi_c, lo_c))
+            de_other.append(np.where(high, lo_c, hi_c).astype(np.int64))
+            de_g_own.append(np.where(high, g, -g) * np.ones(lo_c.size))
+            de_g_other.append(np.where(high, -g, g) * np.ones(lo_c.size))
         el_left.append(cl[alone])
         el_right.append(cr[alone])
         lp = pidx[lcell]
@@ -909,6 +1213,7 @@ def assemble(
             cont_rhs[p0[okp]] -= area[d] * a0 * ud_flat[face0[okp]]
 
         rhs_u.append(rhs)
+        grid_offset += int(np.prod(fshape))
         u_offset += int(keep.sum())
         e_offset += int(alone.sum())
         del fid, left, right, dof, coords, a
@@ -932,6 +1237,25 @@ def assemble(
             gradient=G_e,
             face_cells=(np.concatenate(el_left).astype(ix), np.concatenate(el_right).astype(ix)))
     del el_dofs, el_diag, el_rhs, el_force, el_ap, el_left, el_right, ge_rows, ge_cols, ge_vals
+    dead_ends = None
+    if de_rows:
+        layer = np.concatenate(de_layer)
+        order = np.argsort(-layer.astype(np.int32), kind="stable")  # the last layer first
+        rows = sp.vstack(de_rows, format="csr")[order]
+        columns, local = np.unique(rows.indices, return_inverse=True)
+        rows = sp.csr_matrix((rows.data, local.reshape(-1), rows.indptr),
+                             shape=(rows.shape[0], columns.size))
+        own = np.concatenate(de_own)[order]
+        dead_ends = DeadEnds(
+            cells=own, faces=np.concatenate(de_faces)[order],
+            block=np.concatenate(de_block)[order], layer=layer[order],
+            other=np.concatenate(de_other)[order],
+            gradient=(np.concatenate(de_g_own)[order], np.concatenate(de_g_other)[order]),
+            rows=rows, columns=columns.astype(np.int64),
+            rhs=np.concatenate(de_rhs)[order], force=np.concatenate(de_force)[order],
+            component=(flat_lab[own] - 1).astype(np.int64) if periodic
+            else np.zeros(own.size, dtype=np.int64))
+    del de_rows, de_rhs, de_force, de_faces, de_block, de_layer, de_own, de_other
     rhs = np.concatenate(rhs_u + [cont_rhs])
     def compact(a: np.ndarray) -> np.ndarray:
         return a.astype(ix, copy=False)
@@ -958,7 +1282,18 @@ def assemble(
         component=component,
         aperture=None if apertures is None else np.concatenate(face_ap).astype(np.float32),
         eliminated=eliminated,
+        dead_ends=dead_ends,
     )
+
+
+def _kept_rows(a: sp.csr_matrix, rows: np.ndarray) -> sp.csr_matrix:
+    """``a[rows]`` (a boolean row mask) with all columns, without fancy indexing."""
+    pick = np.flatnonzero(rows)
+    pos = _row_entries(a, pick)
+    indptr = np.zeros(pick.size + 1, dtype=np.int64)
+    np.cumsum(a.indptr[pick + 1] - a.indptr[pick], out=indptr[1:])
+    return sp.csr_matrix((a.data[pos], a.indices[pos], indptr),
+                         shape=(pick.size, a.shape[1]))
 
 
 def periodic_rhs(system: MacSystem, direction: int) -> np.ndarray:
@@ -992,14 +1327,19 @@ def unpack(system: MacSystem, x: np.ndarray, direction: int | None = None,
             raise ValueError("unpack: a periodic system with eliminated unknowns needs "
                              "the body-force direction")
         f_e = el.rhs if system.axis is not None else el.force_rhs(direction)
-        u_el = el.velocity(x[system.n_u :], f_e)
-        if el.aperture is not None:
-            u_el = u_el * el.aperture
+        u_el_raw = el.velocity(x[system.n_u :], f_e)  # the unknowns' own values
+        u_el = u_el_raw if el.aperture is None else u_el_raw * el.aperture
     p = np.full(int(np.prod(shape)), np.nan)
     p[system.pressure_cells] = x[system.n_u :]
     p[system.pinned_cells] = 0.0
+    de = system.dead_ends
+    if de is not None and system.axis is None and direction is None:
+        raise ValueError("unpack: a periodic system with dead ends needs the body-force "
+                         "direction")
+    u_columns = None if de is None else np.zeros(de.columns.size)
     vel = []
     o = 0
+    grid_offset = 0
     for d in range(3):
         fs = face_shape(shape, d)
         u = np.zeros(int(np.prod(fs)))
@@ -1007,16 +1347,24 @@ def unpack(system: MacSystem, x: np.ndarray, direction: int | None = None,
             u[system.dirichlet[0]] = system.dirichlet[1]
         m = system.face_dofs[d].size
         u[system.face_dofs[d]] = x[o : o + m]
+        e0 = 0 if el is None else int(sum(el.n_blocks[:d]))
+        if u_el is not None:
+            u[el.face_dofs[d]] = u_el_raw[e0 : e0 + el.n_blocks[d]]
+        if de is not None:  # the unknowns the dead-end rows couple to (not superficial)
+            lo, hi = np.searchsorted(de.columns, [grid_offset, grid_offset + u.size])
+            u_columns[lo:hi] = u[de.columns[lo:hi] - grid_offset]
+        grid_offset += u.size
         if system.aperture is not None:
             u[system.face_dofs[d]] *= system.aperture[o : o + m]
         o += m
         if u_el is not None:
-            e0 = int(sum(el.n_blocks[:d]))
             u[el.face_dofs[d]] = u_el[e0 : e0 + el.n_blocks[d]]
         u = u.reshape(fs)
         if system.axis is None:
             u[_sl(d, shape[d], shape[d] + 1)] = u[_sl(d, 0, 1)]
         vel.append(u)
+    if de is not None:
+        p = de.pressure(p, u_columns, None if system.axis is not None else direction)
     return p.reshape(shape), tuple(vel)
 
 

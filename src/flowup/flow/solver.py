@@ -42,6 +42,10 @@ SOLVER_DEFAULTS: dict = {
     # and left out of the Krylov system (mac.Eliminated): same solution, fewer
     # unknowns (13 % of the cut-cell velocity unknowns at 200^3)
     "eliminate": True,
+    # flux-free cells (one open face, then the branches they end) and their faces taken
+    # out of the system exactly (mac.DeadEnds): same solution, fewer unknowns (0.35 M of
+    # the 3.8 M cut-cell pressure cells at 200^3; docs/flow.md "Dead ends are eliminated")
+    "eliminate_dead_ends": True,
     # sub-voxel walls in the viscous rows (mac.SURFACE_SCHEMES; "auto": Shortley-Weller
     # with cut cells, Gibou without; docs/flow.md)
     "surface_scheme": "auto",
@@ -51,9 +55,10 @@ SOLVER_DEFAULTS: dict = {
 
 #: solver options that reproduce the configuration before issue 13 (for benchmarks and
 #: the equivalence test): no coarse-operator filtering in the velocity AMG, P stored in
-#: CSR beside R, unfused matrix-vector product
+#: CSR beside R, unfused matrix-vector product, every dead-end cell kept
 LEGACY_OPTIONS: dict = {
     "fused_matvec": False,
+    "eliminate_dead_ends": False,
     "velocity_amg": {"method": "sa"},
     "store_prolongation": True,
     "velocity_sweeps": (1, 1),
@@ -64,8 +69,10 @@ LEGACY_OPTIONS: dict = {
 #: velocity AMG, R = P^T only, fused product) with the symmetric V(1,1)/W(1,1) cycles,
 #: before the cycles lost their pre-smoothing and the velocity aggregates their constant
 #: candidate (benchmarks, equivalence test; the coarse levels' candidates are the
-#: aggregate norms in every configuration since 2026-12-22, docs/flow.md "Candidates")
+#: aggregate norms in every configuration since 2026-12-22, docs/flow.md "Candidates";
+#: the dead-end cells are kept, as before 2026-12-22, 14:00 UTC)
 PREVIOUS_OPTIONS: dict = {
+    "eliminate_dead_ends": False,
     "velocity_amg": {"method": "sa", "filter_coarse": 0.02},
     "velocity_sweeps": (1, 1),
     "pressure_sweeps": (1, 1),
@@ -447,6 +454,7 @@ def _assemble(fluid: np.ndarray, axis: int | None, opts: dict,
     return mac.assemble(fluid, axis, opts["wall_treatment"], opts["surface"],
                         apertures=_apertures(fluid, opts["cut"]),
                         eliminate=opts["eliminate"],
+                        eliminate_dead_ends=opts["eliminate_dead_ends"],
                         surface_scheme=opts["surface_scheme"], spacing=spacing)
 
 
@@ -542,7 +550,9 @@ def solve_stokes(
             log(f"assembled {system.n} unknowns (u {system.n_u_blocks}, p {system.n_p}) in "
                 f"{time.perf_counter() - t:.2f} s" +
                 (f"; {dropped} fluid cells not connected to the outlet left out"
-                 if dropped else ""))
+                 if dropped else "") +
+                (f"; {system.dead_ends.cells.size} flux-free dead-end cells eliminated"
+                 if system.dead_ends is not None else ""))
         out, _ = _solve_system(system, system.rhs, tol, opts, pre, log, rss=rss)
         rss.mark("unpack")
         p, vel = mac.unpack(system, out.x)
@@ -582,6 +592,8 @@ def _periodic_result(system, out, direction, voxel_size, viscosity, body_force, 
     ncomp = int(system.pinned_cells.size)
     lab = np.zeros(system.active.size, dtype=np.int64)
     lab[system.active_cells] = system.component.astype(np.int64) + 1
+    if system.dead_ends is not None:
+        lab[system.dead_ends.cells] = system.dead_ends.component + 1
     lab = lab.reshape(system.active.shape)
     if ncomp:
         means = np.bincount(lab[system.active], weights=p[system.active],
