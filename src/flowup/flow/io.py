@@ -10,7 +10,7 @@ Layout of the full solution (through :func:`flowup.io.write_artifact`)::
     velocity/x          (nx+1, ny, nz)    m/s    staggered, face-normal component
     velocity/y          (nx, ny+1, nz)    m/s
     velocity/z          (nx, ny, nz+1)    m/s
-    fluid               (nx, ny, nz)      bool   cells that carried unknowns
+    fluid               (nx, ny, nz)      bool   cells of the solved fluid
     residual_history    (n,)              1      relative residual per iteration
     voxel_size          (3,)              m      cell edges (h_x, h_y, h_z)
     @converged @residual @iterations @method @axis @viscosity @seconds

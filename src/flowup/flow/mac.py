@@ -109,7 +109,8 @@ class MacSystem:
     axis : int or None
         Flow axis (inflow mode) or None (periodic mode).
     active : numpy.ndarray of bool
-        Cells that carry unknowns (fluid cells connected to the outlet in inflow mode).
+        Cells that carry unknowns (fluid cells connected to the outlet in inflow mode),
+        and the dead-end cells taken out exactly (:attr:`dead_ends`).
     pressure_cells : numpy.ndarray of int64
         Flat cell index of each pressure unknown (pinned cells excluded).
     pinned_cells : numpy.ndarray of int64

@@ -110,7 +110,9 @@ class StokesResult:
         Staggered velocity [m/s], shapes (nx+1, ny, nz), (nx, ny+1, nz), (nx, ny, nz+1);
         zero on faces that are not unknowns (walls, solid).
     fluid : numpy.ndarray of bool
-        Cells that carried unknowns.
+        Cells of the solved fluid: those that carried unknowns and the flux-free dead-end
+        cells taken out exactly (:class:`flowup.flow.mac.DeadEnds`; their pressure is
+        recovered, their faces carry zero).
     axis : int
         Flow direction (inflow mode) or body-force direction (periodic mode).
     periodic : bool
@@ -136,7 +138,8 @@ class StokesResult:
     n_unknowns : int
         Velocity plus pressure unknowns of the Krylov system (the decoupled velocity
         unknowns that the assembly solves for exactly, :class:`flowup.flow.mac.Eliminated`,
-        not counted).
+        and the dead-end cells and faces, :class:`flowup.flow.mac.DeadEnds`, not
+        counted).
     peak_memory_mb : float
         Peak resident memory of the process during the solve [MB] (NaN if unmeasured).
     setup_seconds : float

@@ -51,7 +51,7 @@ class StokesSummary:
         Relative residual reached.
     iterations : int
     fluid_fraction : float
-        Fraction of the domain's cells that carried unknowns.
+        Fraction of the domain's cells in the solved fluid (``StokesResult.fluid``).
     velocity_mean : numpy.ndarray
         (3,) m/s, superficial mean of the cell-centred velocity over the whole domain
         (solid cells count as zero).
