@@ -735,7 +735,7 @@ def dead_end_cells(active: np.ndarray, axis: int | None, apertures=None,
         # a face that is the only face of both its cells would leave the pair's pressure
         # undetermined (an isolated flux-free pair): keep both
         key = comp.astype(np.int64) * (1 << 40) + face
-        uniq, inverse, n_use = np.unique(key, return_inverse=True, return_counts=True)
+        _, inverse, n_use = np.unique(key, return_inverse=True, return_counts=True)
         clash = n_use[inverse.reshape(-1)] > 1
         if clash.any():
             flat_keep[cand[clash]] = True
@@ -755,7 +755,7 @@ def dead_end_cells(active: np.ndarray, axis: int | None, apertures=None,
     for d in range(3):
         parts = found_faces[d]
         index = np.concatenate([f for f, _, _ in parts]) if parts else np.zeros(0, np.int64)
-        lay = (np.concatenate([np.full(f.size, k, dtype=np.int16) for f, k, _ in parts])
+        lay = (np.concatenate([np.full(f.size, n, dtype=np.int16) for f, n, _ in parts])
                if parts else np.zeros(0, np.int16))
         hi = np.concatenate([h for _, _, h in parts]) if parts else np.zeros(0, bool)
         order = np.argsort(index, kind="stable")
