@@ -306,6 +306,7 @@ def test_dead_ends_are_eliminated_exactly():
         assert red.n_p == full.n_p - de.cells.size
         assert faces(red) == faces(full) - de.cells.size
         assert np.array_equal(red.active, full.active)
+        assert np.array_equal(red.component_labels(), full.component_labels())
         layered |= int(de.layer.max()) >= 1
         solve_full, solve_red = (spla.splu(x.to_csr().tocsc(), permc_spec="COLAMD").solve
                                  for x in (full, red))

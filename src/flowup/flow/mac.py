@@ -211,6 +211,20 @@ class MacSystem:
             return None
         return (-(el.gradient.T @ (sp.diags(1.0 / el.diagonal) @ el.gradient))).tocsr()
 
+    def component_labels(self) -> np.ndarray:
+        """Component label (1-based, 0 off ``active``) of every active cell, as a grid:
+        the cells with unknowns carry :attr:`component`, a dead-end cell
+        (:class:`DeadEnds`) that of the cell across its face (an outlet face has none:
+        inflow mode, a single component 0)."""
+        lab = np.zeros(self.active.size, dtype=np.int64)
+        lab[self.active_cells] = self.component.astype(np.int64) + 1
+        de = self.dead_ends
+        if de is not None:
+            for sl in de.layers():
+                o = de.other[sl]
+                lab[de.cells[sl]] = np.where(o >= 0, lab[np.maximum(o, 0)], 1)
+        return lab.reshape(self.active.shape)
+
     def to_csr(self) -> sp.csr_matrix:
         """The full saddle-point matrix (for direct solves of small systems)."""
         a = sp.block_diag(self.A, format="csr")
@@ -334,8 +348,6 @@ class DeadEnds:
     rhs, force : numpy.ndarray
         The row's right-hand side (inflow terms) and its right-hand side per unit body
         force along its own component (:func:`periodic_rhs`).
-    component : numpy.ndarray of int64
-        Connected-component label (0-based) of each removed cell (periodic mode).
     """
 
     cells: np.ndarray
@@ -348,7 +360,14 @@ class DeadEnds:
     columns: np.ndarray
     rhs: np.ndarray
     force: np.ndarray
-    component: np.ndarray
+
+    def layers(self):
+        """Slices of the recovery order, one per peeling layer (the last layer first):
+        within one, every face's other cell is kept or in an earlier slice."""
+        start = 0
+        for stop in [*(np.flatnonzero(np.diff(self.layer)) + 1).tolist(), self.cells.size]:
+            yield slice(start, stop)
+            start = stop
 
     def pressure(self, p: np.ndarray, u_columns: np.ndarray,
                  direction: int | None = None) -> np.ndarray:
@@ -362,15 +381,10 @@ class DeadEnds:
         r = b - self.rows @ u_columns
         p = p.copy()
         own, oth = self.gradient
-        start = 0
-        # layers in blocks of equal layer number, the last layer first
-        ends = np.flatnonzero(np.diff(self.layer)) + 1
-        for stop in [*ends.tolist(), self.cells.size]:
-            sl = slice(start, stop)
+        for sl in self.layers():
             o = self.other[sl]
             known = np.where(o >= 0, p[np.maximum(o, 0)], 0.0)
             p[self.cells[sl]] = (r[sl] - oth[sl] * known) / own[sl]
-            start = stop
         return p
 
 
@@ -1180,11 +1194,11 @@ def assemble(
         if gone is not None:
             high = dead_faces[d].high
             lo_c, hi_c = lcell[gone].astype(np.int64), np.where(rvalid, rcell, -1)[gone]
-            g = area[d] * (1.0 if apd is None else apd[gone])
+            g = area[d] * (np.ones(lo_c.size) if apd is None else apd[gone])
             de_own.append(np.where(high, hi_c, lo_c))
             de_other.append(np.where(high, lo_c, hi_c).astype(np.int64))
-            de_g_own.append(np.where(high, g, -g) * np.ones(lo_c.size))
-            de_g_other.append(np.where(high, -g, g) * np.ones(lo_c.size))
+            de_g_own.append(np.where(high, g, -g))
+            de_g_other.append(-de_g_own[-1])
         el_left.append(cl[alone])
         el_right.append(cr[alone])
         lp = pidx[lcell]
@@ -1253,10 +1267,9 @@ def assemble(
             other=np.concatenate(de_other)[order],
             gradient=(np.concatenate(de_g_own)[order], np.concatenate(de_g_other)[order]),
             rows=rows, columns=columns.astype(np.int64),
-            rhs=np.concatenate(de_rhs)[order], force=np.concatenate(de_force)[order],
-            component=(flat_lab[own] - 1).astype(np.int64) if periodic
-            else np.zeros(own.size, dtype=np.int64))
+            rhs=np.concatenate(de_rhs)[order], force=np.concatenate(de_force)[order])
     del de_rows, de_rhs, de_force, de_faces, de_block, de_layer, de_own, de_other
+    del de_g_own, de_g_other
     rhs = np.concatenate(rhs_u + [cont_rhs])
     def compact(a: np.ndarray) -> np.ndarray:
         return a.astype(ix, copy=False)

@@ -593,11 +593,7 @@ def _periodic_result(system, out, direction, voxel_size, viscosity, body_force, 
     # zero mean pressure per connected component (the assembly's components: with
     # cut-cell apertures cells connect through open faces only)
     ncomp = int(system.pinned_cells.size)
-    lab = np.zeros(system.active.size, dtype=np.int64)
-    lab[system.active_cells] = system.component.astype(np.int64) + 1
-    if system.dead_ends is not None:
-        lab[system.dead_ends.cells] = system.dead_ends.component + 1
-    lab = lab.reshape(system.active.shape)
+    lab = system.component_labels()
     if ncomp:
         means = np.bincount(lab[system.active], weights=p[system.active],
                             minlength=ncomp + 1) / np.maximum(
