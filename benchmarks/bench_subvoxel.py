@@ -82,7 +82,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep-dead-ends", action="store_true",
                     help="keep the flux-free dead-end cells in the system (the solver "
                     "before 2026-12-22, 14:00 UTC; the default eliminates them exactly)")
+    ap.add_argument("--mass", choices=["auto", "local", "identity"], default="auto",
+                    help="short-wave term of the Schur approximation (default auto: "
+                    "local with cut cells; identity: 0.5 I, the cut cells' term before "
+                    "2026-12-24; flowup.flow.precond)")
+    ap.add_argument("--mass-coef", type=float, default=None,
+                    help="its coefficient c (default: flowup.flow.precond.MASS_COEF)")
     args = ap.parse_args(argv)
+    precond = {"mass": args.mass, "mass_coef": args.mass_coef}
     snap = read_snapshot(args.snapshot)
     axis = AXES[args.axis]
     d_mean = 2 * float(np.mean(snap.radii))
@@ -124,6 +131,7 @@ def main(argv: list[str] | None = None) -> int:
                 opts["surface_scheme"] = args.surface_scheme
             if args.keep_dead_ends:
                 opts["eliminate_dead_ends"] = False
+            opts.update(precond)
             phases: list[str] = []
             res = solve_stokes(fluid, axis, voxel_size=h, log=_keep_phase_peaks(phases),
                                **opts)

@@ -484,3 +484,52 @@ def test_simple_cubic_cutcell_any_placement(n):
     worst = max(abs(sc_error_cut(n, c, shift)) for c in (0.216, 0.343, 0.45)
                 for shift in grid_shifts(4))
     assert worst < (0.02 if n == 12 else 0.01)
+
+
+def _local_schur_diagonal(system) -> np.ndarray:
+    """diag(G^T diag(A)^-1 G) over the pressure unknowns from the assembled matrices,
+    with the eliminated faces' own rows (mac.Eliminated): the reference for the
+    preconditioner's local mass term."""
+    dinv = np.concatenate([1.0 / a.diagonal() for a in system.A])
+    g2 = system.G.multiply(system.G).tocsr()
+    diag = g2.T @ dinv
+    if system.eliminated is not None:
+        ge = system.eliminated.gradient
+        diag = diag + ge.multiply(ge).T @ (1.0 / system.eliminated.diagonal)
+    return np.asarray(diag).ravel()
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_local_mass_term_is_the_local_schur_diagonal(periodic):
+    """With cut cells the preconditioner's short-wave term is c / m_i, m_i the diagonal of
+    G^T diag(A)^-1 G (the eliminated faces included; periodic mode: without the pinned
+    cells), c = 0.25; without cut cells ("auto") it stays the uniform 0.5 I. Both give
+    the same solution."""
+    from flowup.flow.precond import MASS_COEF, BlockPreconditioner
+
+    c, r = random_spheres(30, 16.0, 5)
+    if periodic:
+        surf = SphereSurface(c, r, (16, 16, 16), periodic=True)
+    else:
+        surf = SphereSurface(c + [2.0, 0, 0], r, (20, 16, 16), box_lo=(2.0, 0.0, 0.0))
+    cut = cut_cells(surf)
+    axis = None if periodic else 0
+    system = mac.assemble(cut.fluid, axis, surface=surf, apertures=cut.open_apertures())
+    assert system.eliminated is not None  # the eliminated faces' share is checked too
+    assert system.pinned_cells.size == (1 if periodic else 0)
+    pc = BlockPreconditioner.build(system)
+    assert pc.mass_term.shape == (system.n_p,)
+    np.testing.assert_allclose(pc.mass_term,
+                               MASS_COEF["local"] / _local_schur_diagonal(system), rtol=1e-12)
+    assert BlockPreconditioner.build(system, mass="identity").mass_term is None
+    staircase = mac.assemble(sphere_fluid(surf.centres, surf.radii, surf.shape, periodic),
+                             axis)
+    assert BlockPreconditioner.build(staircase).mass_term is None  # auto: uniform
+    with pytest.raises(ValueError, match="unknown mass option 'lumped'"):
+        BlockPreconditioner.build(system, mass="lumped")
+    solve = solve_periodic if periodic else solve_stokes
+    runs = [solve(cut.fluid, 0, surface=surf, cut=cut, tol=1e-10, mass=m)
+            for m in ("auto", "identity")]
+    assert all(x.converged and x.attempts[0].startswith("bicgstab") for x in runs)
+    for a, b in zip(runs[0].velocity, runs[1].velocity, strict=True):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * abs(runs[1].velocity[0]).max())

@@ -5,11 +5,17 @@ Upper block-triangular form ``P = [[A~, G], [0, -S~]]`` applied from the right:
 
 * ``A~^{-1}``: one symmetric AMG V-cycle per velocity component (the three blocks are
   independent scalar Laplacians with no-slip terms);
-* ``S~^{-1} = (G^T W G)^{-1} + c I`` (Cahouet-Chabard-like): ``W = diag(A^{-1} 1)``,
+* ``S~^{-1} = (G^T W G)^{-1} + c M^{-1}`` (Cahouet-Chabard-like): ``W = diag(A^{-1} 1)``,
   the velocity response to a uniform force, makes ``G^T W G`` the Darcy-scale
-  transmissibility of the pore network (long pressure waves); ``c I`` (the inverse
-  pressure mass matrix times the viscosity, both 1 here) covers short waves in wide-open
-  regions such as the inlet padding. ``W = diag(A)^{-1}`` (SIMPLE) is available as
+  transmissibility of the pore network (long pressure waves); ``c M^{-1}`` covers the
+  short waves. ``M`` is the local (SIMPLE) Schur diagonal ``m_i = sum_f g_f^2 / a_ff``
+  over the faces of cell ``i`` (``mass="local"``): 1 for a cell in the open on the
+  unit grid, as the pressure mass matrix times the viscosity there, but small for a
+  cell whose faces sit next to walls (large ``a_ff``: the Shortley-Weller walls of the
+  cut cells), where a unit mass overweights the short-wave term (2026-12-24: cut cells
+  26 -> 19 iterations at 200^3, docs/flow.md "Solver"). ``mass="identity"`` is
+  ``M = I``, the term before, and stays the choice without cut cells (``"auto"``, the
+  default), where the local term gains nothing. ``W = diag(A)^{-1}`` (SIMPLE) is available as
   ``schur="simple"``; measured on the benchmark packings it needs about twice as many
   iterations, growing with the domain size (docs/flow.md).
 """
@@ -34,7 +40,10 @@ from flowup.flow.mac import MacSystem
 #: default preconditioner options (see docs/flow.md for the measurements behind them)
 PRECOND_DEFAULTS: dict = {
     "schur": "w",  # "w" (diag(A^-1 1)) or "simple" (diag(A)^-1)
-    "mass_coef": 0.5,  # c in S~^-1 = (G^T W G)^-1 + c I
+    # M in S~^-1 = (G^T W G)^-1 + c M^-1: "local" (the SIMPLE Schur diagonal of each
+    # cell), "identity", or "auto": local with cut cells, identity without
+    "mass": "auto",
+    "mass_coef": None,  # c; None: 0.5 with M = I, 0.25 with the local M
     "w_iterations": 2,  # AMG-preconditioned CG steps for A w = 1 (1-6 give the same count)
     # filter_coarse 0.02: the velocity coarse operators lose ~40 % of their entries
     # (operator complexity 1.52 -> 1.26) and the outer iteration needs no more steps.
@@ -61,6 +70,10 @@ PRECOND_DEFAULTS: dict = {
 }
 
 
+#: default coefficient ``c`` of each short-wave term (measured, docs/flow.md "Solver")
+MASS_COEF: dict = {"local": 0.25, "identity": 0.5}
+
+
 @dataclass
 class BlockPreconditioner:
     """Set-up block preconditioner (see module docstring); call it on a residual."""
@@ -70,6 +83,8 @@ class BlockPreconditioner:
     pressure: AMGCycle
     S: sp.csr_matrix | None
     mass_coef: float
+    #: per-pressure-unknown short-wave term ``c / m_i`` (None: ``c`` for every cell)
+    mass_term: np.ndarray | None = None
     velocity_cycles: int = 1
     pressure_cycles: int = 1
     setup_seconds: float = 0.0
@@ -115,6 +130,10 @@ class BlockPreconditioner:
             W *= system.aperture.astype(np.float64) ** 2
         S = schur_matrix(system, W)
         del W, wdiag
+        mass = _mass_kind(system, opts["mass"])
+        coef = opts["mass_coef"]
+        coef = MASS_COEF[mass] if coef is None else float(coef)
+        mass_term = _mass_term(system, coef) if mass == "local" else None
         singular = system.pinned_cells.size > 0
         timings["schur_matrix"] = time.perf_counter() - t
         t = time.perf_counter()
@@ -135,7 +154,7 @@ class BlockPreconditioner:
                 f"{pre.info['operator_complexity']:.2f}, {timings['pressure_amg']:.2f} s")
         S = None  # the hierarchy holds its own (float32) copy; save the memory
         return cls(system=system, velocity=vel, pressure=pre, S=S,
-                   mass_coef=float(opts["mass_coef"]),
+                   mass_coef=coef, mass_term=mass_term,
                    velocity_cycles=int(opts["velocity_cycles"]),
                    pressure_cycles=int(opts["pressure_cycles"]),
                    setup_seconds=time.perf_counter() - t0, timings=timings, options=opts)
@@ -176,7 +195,9 @@ class BlockPreconditioner:
             pin_full = np.flatnonzero(~keep)
             zf -= zf[pin_full][comp]  # pinned cells are ordered by component
             out[:] = zf[keep]
-        if self.mass_coef:
+        if self.mass_term is not None:
+            out += self.mass_term * r
+        elif self.mass_coef:
             y = _daxpy(r, out, a=self.mass_coef)  # out += c r, in place for f64 arrays
             if y is not out:  # pragma: no cover  (f2py made a copy)
                 out[...] = y
@@ -217,12 +238,33 @@ def _sweeps(value, name: str) -> tuple[int, int]:
     return before, after
 
 
-def schur_matrix(system: MacSystem, W: np.ndarray) -> sp.csr_matrix:
-    """``G^T diag(W) G`` on all active cells (pinned ones included), built face by face
-    straight into CSR (a COO detour would need several times the final memory).
+def _mass_kind(system: MacSystem, mass: str) -> str:
+    """``"local"`` or ``"identity"`` for a ``mass`` option (``"auto"``: local with cut
+    cells)."""
+    if mass == "auto":
+        return "local" if system.aperture is not None else "identity"
+    if mass not in MASS_COEF:
+        raise ValueError(f"unknown mass option {mass!r}; choose from "
+                         f"{['auto', *MASS_COEF]}")
+    return mass
 
-    Faces eliminated from the system (:class:`flowup.flow.mac.Eliminated`) enter with
-    their exact ``W = a^2 / D``, so the matrix is the same as without elimination."""
+
+def _mass_term(system: MacSystem, coef: float) -> np.ndarray:
+    """``c / m_i`` per pressure unknown (the ``mass="local"`` term)."""
+    dinv = np.concatenate([1.0 / a.diagonal() for a in system.A])
+    if system.aperture is not None:
+        dinv *= system.aperture.astype(np.float64) ** 2
+    m = local_schur_diagonal(system, dinv)
+    keep = system.full_to_reduced >= 0  # periodic mode: drop the pinned cells
+    m = m[keep] if not keep.all() else m
+    out = np.full(m.size, coef)
+    np.divide(coef, m, out=out, where=m > 0)
+    return out
+
+
+def _face_groups(system: MacSystem, W: np.ndarray) -> list[tuple]:
+    """(left cells, right cells, weights, block sizes) of the kept faces and, with their
+    exact ``a^2 / D``, the eliminated ones (:class:`flowup.flow.mac.Eliminated`)."""
     groups = [(*system.face_cells, W, system.n_u_blocks)]
     el = system.eliminated
     if el is not None and el.diagonal.size:
@@ -230,12 +272,43 @@ def schur_matrix(system: MacSystem, W: np.ndarray) -> sp.csr_matrix:
         if el.aperture is not None:
             w_e *= el.aperture.astype(np.float64) ** 2
         groups.append((*el.face_cells, w_e, el.n_blocks))
+    return groups
+
+
+def local_schur_diagonal(system: MacSystem, W: np.ndarray) -> np.ndarray:
+    """Diagonal of ``G^T diag(W) G`` on all active cells (pinned ones included): the sum
+    of ``W`` over each cell's faces, eliminated faces with their exact ``a^2 / D``.
+
+    With ``W = a^2 / diag(A)`` it is the local Schur diagonal of the ``mass="local"``
+    term: 1 for a cell in the open (six faces with diagonal 6 on the unit grid).
+
+    >>> import numpy as np
+    >>> from flowup.flow.mac import assemble
+    >>> s = assemble(np.ones((6, 3, 3), dtype=bool), 0)
+    >>> W = np.concatenate([1 / a.diagonal() for a in s.A])
+    >>> m = local_schur_diagonal(s, W).reshape(6, 3, 3)
+    >>> round(float(m[2, 1, 1]), 3), round(float(m[2, 0, 0]), 3)  # centre, duct corner
+    (1.0, 0.536)
+    """
     n = system.active_cells.size
     diag = np.zeros(n)
-    counts = np.ones(n, dtype=np.int64)
-    for left, right, w, _ in groups:
+    for left, right, w, _ in _face_groups(system, W):
         diag += np.bincount(left[left >= 0], weights=w[left >= 0], minlength=n)
         diag += np.bincount(right[right >= 0], weights=w[right >= 0], minlength=n)
+    return diag
+
+
+def schur_matrix(system: MacSystem, W: np.ndarray) -> sp.csr_matrix:
+    """``G^T diag(W) G`` on all active cells (pinned ones included), built face by face
+    straight into CSR (a COO detour would need several times the final memory).
+
+    Faces eliminated from the system (:class:`flowup.flow.mac.Eliminated`) enter with
+    their exact ``W = a^2 / D``, so the matrix is the same as without elimination."""
+    groups = _face_groups(system, W)
+    n = system.active_cells.size
+    diag = local_schur_diagonal(system, W)
+    counts = np.ones(n, dtype=np.int64)
+    for left, right, _, _ in groups:
         both = (left >= 0) & (right >= 0)
         counts += np.bincount(left[both], minlength=n) + np.bincount(right[both], minlength=n)
     indptr = np.zeros(n + 1, dtype=np.int64)

@@ -55,9 +55,11 @@ SOLVER_DEFAULTS: dict = {
 
 #: solver options that reproduce the configuration before issue 13 (for benchmarks and
 #: the equivalence test): no coarse-operator filtering in the velocity AMG, P stored in
-#: CSR beside R, unfused matrix-vector product, every dead-end cell kept
+#: CSR beside R, unfused matrix-vector product, every dead-end cell kept, the uniform
+#: short-wave term 0.5 I in the Schur approximation
 LEGACY_OPTIONS: dict = {
     "fused_matvec": False,
+    "mass": "identity",
     "eliminate_dead_ends": False,
     "velocity_amg": {"method": "sa"},
     "store_prolongation": True,
@@ -70,9 +72,11 @@ LEGACY_OPTIONS: dict = {
 #: before the cycles lost their pre-smoothing and the velocity aggregates their constant
 #: candidate (benchmarks, equivalence test; the coarse levels' candidates are the
 #: aggregate norms in every configuration since 2026-12-22, docs/flow.md "Candidates";
-#: the dead-end cells are kept, as before 2026-12-22, 14:00 UTC)
+#: the dead-end cells are kept, as before 2026-12-22, 14:00 UTC, and the short-wave
+#: term is 0.5 I, as before 2026-12-24)
 PREVIOUS_OPTIONS: dict = {
     "eliminate_dead_ends": False,
+    "mass": "identity",
     "velocity_amg": {"method": "sa", "filter_coarse": 0.02},
     "velocity_sweeps": (1, 1),
     "pressure_sweeps": (1, 1),
@@ -250,9 +254,10 @@ def _describe(pc: BlockPreconditioner) -> str:
     o = pc.options
     prec = "f32" if o["float32"] else "f64"
     vs, ps = (tuple(int(v) for v in o[k]) for k in ("velocity_sweeps", "pressure_sweeps"))
+    mass = "M^-1" if pc.mass_term is not None else "I"  # M: the local Schur diagonal
     return (f"block-triangular[AMG-{o['velocity_amg'].get('method', 'sa')} u "
             f"{o['velocity_cycle']}{vs}x{pc.velocity_cycles}, Schur {o['schur']}+"
-            f"{pc.mass_coef:g}I AMG-{o['pressure_amg'].get('method', 'sa')} "
+            f"{pc.mass_coef:g}{mass} AMG-{o['pressure_amg'].get('method', 'sa')} "
             f"{o['pressure_cycle']}{ps}x{pc.pressure_cycles}, {prec}]")
 
 
