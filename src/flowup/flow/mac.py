@@ -588,26 +588,32 @@ def aperture_labels(mask: np.ndarray, apertures) -> tuple[np.ndarray, int]:
     ``mask``.
     """
     shape = mask.shape
-    ncell = mask.size
-    lin = np.arange(ncell, dtype=np.int64).reshape(shape)
+    flat_mask = mask.reshape(-1)
+    # the graph over the mask cells only (numbered 0..m-1): half the nodes of the grid
+    # on a packing, and connected_components' labels are then the components themselves
+    node = np.full(mask.size, -1, dtype=np.int64)
+    cells = np.flatnonzero(flat_mask)
+    node[cells] = np.arange(cells.size)
+    node = node.reshape(shape)
     rows, cols = [], []
     for d in range(3):
         nd = shape[d]
-        lo = _take(lin, d, 0, nd - 1)
-        hi = _take(lin, d, 1, nd)
-        open_ = _take(np.asarray(apertures[d]), d, 1, nd) > 0
-        ok = open_ & mask.reshape(-1)[lo] & mask.reshape(-1)[hi]
+        lo = _take(node, d, 0, nd - 1)
+        hi = _take(node, d, 1, nd)
+        ok = (_take(np.asarray(apertures[d]), d, 1, nd) > 0) & (lo >= 0) & (hi >= 0)
         rows.append(lo[ok])
         cols.append(hi[ok])
     r = np.concatenate(rows)
     c = np.concatenate(cols)
-    g = sp.coo_matrix((np.ones(r.size, dtype=np.int8), (r, c)), shape=(ncell, ncell))
-    _, comp = connected_components(g, directed=False)
-    flat_mask = mask.reshape(-1)
-    uniq, lab = np.unique(comp[flat_mask], return_inverse=True)
-    out = np.zeros(ncell, dtype=np.int64)
-    out[flat_mask] = lab + 1
-    return out.reshape(shape), int(uniq.size)
+    del rows, cols
+    # float64 data (csgraph converts to it anyway); weak components of the one-way
+    # links are the undirected components, without the symmetrised copy
+    g = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(cells.size,) * 2)
+    del r, c
+    n, comp = connected_components(g, directed=True, connection="weak")
+    out = np.zeros(mask.size, dtype=np.int64)
+    out[cells] = comp + 1
+    return out.reshape(shape), int(n)
 
 
 def _face_dofs(act: np.ndarray, d: int, axis: int | None, apertures=None,
@@ -1110,13 +1116,15 @@ def assemble(
                 diag_e += ce * diag
             if dist_e is not None:
                 # Shortley-Weller along e, symmetrised (surface_scheme above)
-                length = 0.5 * (dist_e[-1] + dist_e[1])
-                diag_e /= length
-                rhs_e /= np.sqrt(length)
+                inv = 1.0 / np.sqrt(0.5 * (dist_e[-1] + dist_e[1]))  # 1 / sqrt(L_e)
+                diag_e *= inv * inv
+                rhs_e *= inv
                 for s_ in (-1, 1):
+                    # no masks: the value is 0 where there is no neighbour (col -1);
+                    # one product inv_i inv_j keeps the matrix exactly symmetric
                     col, val = slots_c[(e, s_)], slots_v[(e, s_)]
-                    m = col >= 0
-                    val[m] /= np.sqrt(length[m] * length[col[m]])
+                    val *= inv * inv[np.maximum(col, 0)]
+                del inv
             diag_out += diag_e
             rhs += rhs_e
             diag = diag_out
