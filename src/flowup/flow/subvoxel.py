@@ -145,10 +145,10 @@ class SphereSurface:
                 del self._cache[k]  # distances of another component are no longer needed
             self._cache[(d, e, -sign, gshape)] = both[-sign]
             dist = both[sign]
-        dist[np.isinf(dist)] = self.theta_max
         # nodes inside a sphere (between two fluid cell centres on a short chord): wall
-        # right at the node
-        dist[self.inside_nodes(d, gshape)] = 0.0
+        # right at the node; the clip also turns "no surface within reach" (inf) into
+        # theta_max
+        np.copyto(dist, np.float32(0.0), where=self.inside_nodes(d, gshape))
         np.clip(dist, self.theta_min, self.theta_max, out=dist)
         return dist
 
