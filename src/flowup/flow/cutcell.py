@@ -265,7 +265,10 @@ def sampled_fraction(
     # columns are a difference array: +1 where an interval starts, -1 one past its end,
     # so the running sum counts the spheres over a sample (overlaps make a union). This
     # touches each column once per sphere instead of every sample of its bounding box.
-    cover = np.zeros((fine[0], fine[1], n2 + 1), dtype=np.int8)
+    # Axis 2 comes first in memory: the running sum is then one vectorised addition of
+    # whole sample planes per step (numpy's cumsum is a scalar loop, 13x slower here).
+    ncols = fine[0] * fine[1]
+    cover = np.zeros((n2 + 1, ncols), dtype=np.int8)
     flat = cover.reshape(-1)
     if c.shape[0]:
         first = np.ceil((c - r[:, None] / sp) * k - off).astype(np.int64)
@@ -304,34 +307,36 @@ def sampled_fraction(
                 cz = c[idx[m], 2]
                 a = np.ceil((cz - half) * k[2] - off[2]).astype(np.int64)
                 b = np.floor((cz + half) * k[2] - off[2]).astype(np.int64)
-                base = (i0[m, p] * fine[1] + i1[m, q]) * (n2 + 1)
+                base = i0[m, p] * fine[1] + i1[m, q]  # the sample column
                 if periodic:
                     length = np.minimum(b - a + 1, n2)
                     a = np.mod(a, n2)
                     b = a + length - 1
                     wrap = (length > 0) & (b >= n2)  # the rest restarts at sample 0
-                    starts = np.concatenate([base + a, base[wrap]])
-                    ends = np.concatenate([base + np.minimum(b, n2 - 1) + 1,
-                                           base[wrap] + b[wrap] - n2 + 1])
+                    starts = np.concatenate([a * ncols + base, base[wrap]])
+                    ends = np.concatenate([(np.minimum(b, n2 - 1) + 1) * ncols + base,
+                                           (b[wrap] - n2 + 1) * ncols + base[wrap]])
                     keep = np.concatenate([length > 0, np.ones(int(wrap.sum()), bool)])
                 else:
                     a, b = np.maximum(a, z_lo), np.minimum(b, z_hi)
-                    starts, ends, keep = base + a, base + b + 1, a <= b
+                    starts, ends, keep = a * ncols + base, (b + 1) * ncols + base, a <= b
                 # int8 operands: numpy's fast path of ufunc.at (30x the Python-int one)
                 np.add.at(flat, starts[keep], np.int8(1))
                 np.add.at(flat, ends[keep], np.int8(-1))
     counts = np.empty(shape, dtype=np.int32)
-    step = max(1, (1 << 24) // max(1, int(k[0]) * fine[1] * (n2 + 1)))
-    for first_cell in range(0, shape[0], step):  # slabs of whole cells along axis 0
-        end_cell = min(shape[0], first_cell + step)
-        cells = end_cell - first_cell
-        rows = cover[first_cell * k[0] : end_cell * k[0]]
-        solid = np.cumsum(rows, axis=2, dtype=np.int8)[..., :n2] > 0
-        # one axis at a time, the long contiguous runs first (several times faster than
-        # one reduction over three strided axes)
-        part = solid.view(np.uint8).reshape(cells, k[0], fine[1] * n2).sum(
-            axis=1, dtype=np.uint16)
-        part = part.reshape(cells, shape[1], k[1], n2).sum(axis=2, dtype=np.uint16)
-        counts[first_cell:end_cell] = part.reshape(cells, shape[1], shape[2], k[2]).sum(
-            axis=3, dtype=np.int32)
+    running = np.zeros(ncols, dtype=np.int8)  # spheres over each sample of the plane
+    layer = np.zeros(ncols, dtype=np.uint8)  # solid samples of the current cell layer
+    for z in range(n2):
+        running += cover[z]
+        np.add(layer, running > 0, out=layer, casting="unsafe")
+        if (z + 1) % k[2] == 0:  # a cell layer along axis 2 is complete
+            # sum the k0 sample rows of each cell (contiguous rows), then its k1 columns
+            # by strided additions (a reduction over a short inner axis is slow)
+            rows = layer.reshape(shape[0], k[0], fine[1]).sum(axis=1, dtype=np.int32)
+            cell = rows[:, 0 :: k[1]].copy()
+            for j in range(1, int(k[1])):
+                cell += rows[:, j :: k[1]]
+            counts[:, :, z // k[2]] = cell
+            layer[:] = 0
+    del cover, flat, running, layer
     return (1.0 - counts / float(k.prod())).astype(np.float32)
