@@ -401,7 +401,7 @@ def _decoupled(a: sp.csr_matrix, removed: np.ndarray | None = None) -> np.ndarra
     if removed is None or not removed.any():
         return out
     # only the neighbours of the removed rows lose couplings (the pattern is symmetric)
-    cand = np.unique(a.indices[_row_entries(a, np.flatnonzero(removed))])
+    cand = _distinct(a.indices[_row_entries(a, np.flatnonzero(removed))], m)
     cand = cand[~removed[cand]]
     pos = _row_entries(a, cand)
     row = np.repeat(np.arange(cand.size), nnz[cand])
@@ -409,6 +409,17 @@ def _decoupled(a: sp.csr_matrix, removed: np.ndarray | None = None) -> np.ndarra
     coupled = (cols != cand[row]) & ~removed[cols]
     out[cand[np.bincount(row[coupled], minlength=cand.size) == 0]] = True
     return out & ~removed
+
+
+def _distinct(index: np.ndarray, size: int) -> np.ndarray:
+    """``np.unique(index)`` for indices in ``0 .. size-1``, by a mask (no sort).
+
+    >>> _distinct(np.array([5, 1, 5, 3]), 8).tolist()
+    [1, 3, 5]
+    """
+    mark = np.zeros(size, dtype=bool)
+    mark[index] = True
+    return np.flatnonzero(mark)
 
 
 def _row_entries(a: sp.csr_matrix, rows: np.ndarray) -> np.ndarray:
@@ -768,7 +779,7 @@ def dead_end_cells(active: np.ndarray, axis: int | None, apertures=None,
         flat_live[cand] = False
         nbrs = other[other >= 0]
         np.subtract.at(flat_count, nbrs, np.int8(1))
-        nbrs = np.unique(nbrs)
+        nbrs = _distinct(nbrs, flat_live.size)
         cand = nbrs[flat_live[nbrs] & (flat_count[nbrs] == 1) & ~flat_keep[nbrs]]
         k += 1
     out = []
