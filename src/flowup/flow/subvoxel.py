@@ -251,7 +251,8 @@ def surface_distance(
     first_a = np.ceil(c[:, a] - r / sp[a] - off[a]).astype(np.int64)
     first_b = np.ceil(c[:, b] - r / sp[b] - off[b]).astype(np.int64)
     width = np.floor(2.0 * r / min(sp[a], sp[b])).astype(np.int64) + 2
-    nsteps = int(np.ceil(reach)) + 1
+    # step s reaches the nodes at distances [s, s + 1) before the crossing
+    nsteps = int(np.floor(reach)) + 1
     flat_out = out.reshape(-1)  # the ``inside`` marks
     strides = np.array([gshape[1] * gshape[2], gshape[2], 1], dtype=np.int64)
     for w in np.unique(width):
