@@ -8,12 +8,13 @@ Upper block-triangular form ``P = [[A~, G], [0, -S~]]`` applied from the right:
 * ``S~^{-1} = (G^T W G)^{-1} + c M^{-1}`` (Cahouet-Chabard-like): ``W = diag(A^{-1} 1)``,
   the velocity response to a uniform force, makes ``G^T W G`` the Darcy-scale
   transmissibility of the pore network (long pressure waves); ``c M^{-1}`` covers the
-  short waves. ``M`` is the local (SIMPLE) Schur diagonal ``m_i = sum_f g_f^2 / a_ff``
-  over the faces of cell ``i`` (``mass="local"``): 1 for a cell in the open on the
+  short waves. ``M`` is the local (SIMPLE) Schur diagonal ``m_i = sum_f w_f^2 / a_ff``
+  over the faces of cell ``i`` (``w_f`` the flux weight; the face areas of anisotropic
+  cells left out, as in ``G^T W G``; ``mass="local"``): 1 for a cell in the open on the
   unit grid, as the pressure mass matrix times the viscosity there, but small for a
   cell whose faces sit next to walls (large ``a_ff``: the Shortley-Weller walls of the
   cut cells), where a unit mass overweights the short-wave term (2026-12-24: cut cells
-  26 -> 19 iterations at 200^3, docs/flow.md "Solver"). ``mass="identity"`` is
+  26 -> 18 iterations at 200^3, docs/flow.md "Solver"). ``mass="identity"`` is
   ``M = I``, the term before, and stays the choice without cut cells (``"auto"``, the
   default), where the local term gains nothing. ``W = diag(A)^{-1}`` (SIMPLE) is available as
   ``schur="simple"``; measured on the benchmark packings it needs about twice as many
