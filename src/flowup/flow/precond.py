@@ -101,6 +101,8 @@ class BlockPreconditioner:
         dtype = np.float32 if opts["float32"] else np.float64
         vsweeps = _sweeps(opts["velocity_sweeps"], "velocity_sweeps")
         psweeps = _sweeps(opts["pressure_sweeps"], "pressure_sweeps")
+        mass = _mass_kind(system, opts["mass"])  # checked before the set-up's work
+        coef = MASS_COEF[mass] if opts["mass_coef"] is None else float(opts["mass_coef"])
         t0 = time.perf_counter()
         timings = {}
         vel = []
@@ -126,14 +128,9 @@ class BlockPreconditioner:
                 wdiag.append(np.maximum(w, dinv))
             else:
                 raise ValueError(f"unknown schur option {opts['schur']!r}")
-        W = np.concatenate(wdiag)
-        if system.aperture is not None:  # cut-cell: G rows are scaled by the aperture
-            W *= system.aperture.astype(np.float64) ** 2
+        W = _flux_weighted(system, np.concatenate(wdiag))
         S = schur_matrix(system, W)
         del W, wdiag
-        mass = _mass_kind(system, opts["mass"])
-        coef = opts["mass_coef"]
-        coef = MASS_COEF[mass] if coef is None else float(coef)
         mass_term = _mass_term(system, coef) if mass == "local" else None
         singular = system.pinned_cells.size > 0
         timings["schur_matrix"] = time.perf_counter() - t
@@ -251,16 +248,24 @@ def _mass_kind(system: MacSystem, mass: str) -> str:
 
 
 def _mass_term(system: MacSystem, coef: float) -> np.ndarray:
-    """``c / m_i`` per pressure unknown (the ``mass="local"`` term)."""
-    dinv = np.concatenate([1.0 / a.diagonal() for a in system.A])
-    if system.aperture is not None:
-        dinv *= system.aperture.astype(np.float64) ** 2
+    """``c / m_i`` per pressure unknown (the ``mass="local"`` term). The diagonals are
+    taken again here rather than kept from the ``W`` loop: that would hold another
+    velocity-sized vector through the set-up's peak."""
+    dinv = _flux_weighted(system, np.concatenate([1.0 / a.diagonal() for a in system.A]))
     m = local_schur_diagonal(system, dinv)
     keep = system.full_to_reduced >= 0  # periodic mode: drop the pinned cells
     m = m[keep] if not keep.all() else m
     out = np.full(m.size, coef)
     np.divide(coef, m, out=out, where=m > 0)
     return out
+
+
+def _flux_weighted(system: MacSystem, w: np.ndarray) -> np.ndarray:
+    """``w`` times the squared flux weight of each kept face (cut cells: the G rows are
+    scaled by the aperture), in place; ``w`` unchanged without cut cells."""
+    if system.aperture is not None:
+        w *= system.aperture.astype(np.float64) ** 2
+    return w
 
 
 def _face_groups(system: MacSystem, W: np.ndarray) -> list[tuple]:
