@@ -2,6 +2,9 @@
 
 import json
 import os
+import signal
+import subprocess
+import sys
 
 import h5py
 import numpy as np
@@ -70,6 +73,36 @@ def test_failed_write_leaves_no_final_file(tmp_path):
         write_artifact(target, {"good": (np.ones(3), "m"), "bad": (Boom(), "m")})
     assert not target.exists()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_killed_writer_temporary_is_removed_by_the_next_write(tmp_path):
+    """kill -9 between the write and the rename leaves a temporary file that no ``except``
+    can remove; the next writer of the same path removes it (its PID is dead), and leaves
+    the temporary of a writer that is still alive."""
+    target = tmp_path / "K_01.h5"
+    killed = subprocess.run(
+        [sys.executable, "-c",
+         "import os, signal, sys\n"
+         "from flowup.io import write_atomic\n"
+         "def write(tmp):\n"
+         "    tmp.write_bytes(b'half')\n"
+         "    os.kill(os.getpid(), signal.SIGKILL)\n"
+         "write_atomic(sys.argv[1], write, tmp_suffix='.tmp.h5')\n",
+         str(target)],
+        env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)},
+    )
+    assert killed.returncode == -signal.SIGKILL
+    (orphan,) = tmp_path.iterdir()
+    assert orphan.name.startswith(".K_01.h5.") and orphan.name.endswith(".tmp.h5"), orphan
+    with subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"]) as alive:
+        try:
+            busy = tmp_path / f".K_01.h5.{alive.pid}.tmp.h5"
+            busy.write_bytes(b"in progress")
+            _write(target)
+            assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["K_01.h5", busy.name])
+        finally:
+            alive.kill()
+    read_artifact(target)
 
 
 def test_failed_rewrite_keeps_previous_good_file(tmp_path):

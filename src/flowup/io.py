@@ -15,6 +15,7 @@ corrupt or missing files).
 from __future__ import annotations
 
 import datetime as _dt
+import glob
 import hashlib
 import json
 import os
@@ -193,6 +194,28 @@ def read_csv_table(path: str | os.PathLike, what: str, required: tuple[str, ...]
     return table
 
 
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # alive, another user's
+        return True
+    return True
+
+
+def _remove_orphaned_temporaries(final: Path, tmp_suffix: str) -> list[Path]:
+    """Remove ``.NAME.PID<tmp_suffix>`` beside ``final`` whose writer ``PID`` is dead."""
+    prefix = f".{final.name}."
+    removed = []
+    for candidate in final.parent.glob(f"{glob.escape(prefix)}*{glob.escape(tmp_suffix)}"):
+        pid = candidate.name[len(prefix):len(candidate.name) - len(tmp_suffix)]
+        if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)):
+            candidate.unlink(missing_ok=True)
+            removed.append(candidate)
+    return removed
+
+
 def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any],
                  tmp_suffix: str = ".tmp") -> Path:
     """Call ``write(tmp)`` on a temporary name beside ``path``, then rename it to ``path``:
@@ -200,7 +223,9 @@ def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any],
 
     The one temp-file-and-rename writer of flowup (artifacts, sidecars, tables, JSON, the
     DEM data file). The temporary name is ``.NAME.PID`` + ``tmp_suffix`` in the same
-    directory, so the rename is atomic on one file system.
+    directory, so the rename is atomic on one file system. A process killed between the
+    write and the rename (``kill -9``, a cluster's time limit) cannot clean up; its temporary
+    file is removed by the next writer of the same ``path`` once its PID is no longer alive.
 
     Examples
     --------
@@ -212,6 +237,7 @@ def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any],
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.with_name(f".{final.name}.{os.getpid()}{tmp_suffix}")
+    _remove_orphaned_temporaries(final, tmp_suffix)
     try:
         write(tmp)
         os.replace(tmp, final)
