@@ -186,12 +186,14 @@ def test_cutcell_system_is_symmetric_and_weighs_the_divergence(weights):
     # every G row is -w, +w (unit face area) with w the flux weight of the row's face:
     # its aperture ("aperture") or 1 ("midpoint")
     g = abs(system.G.tocsr())
-    np.testing.assert_allclose(g.max(axis=1).toarray().ravel(), system.aperture,
-                               rtol=1e-6)
+    assert system.cut_cells
     if weights == "aperture":
+        np.testing.assert_allclose(g.max(axis=1).toarray().ravel(), system.aperture,
+                                   rtol=1e-6)
         assert system.aperture.min() >= cut.aperture_min and system.aperture.min() < 0.5
-    else:
-        assert np.all(system.aperture == 1.0)
+    else:  # all weights 1: the system stores none
+        assert system.aperture is None and system.eliminated.aperture is None
+        assert np.all(g.max(axis=1).toarray() == 1.0)
     with pytest.raises(ValueError, match="face_weights"):
         cut_cells(surf, face_weights="area")
     # more pressure cells than the rule-I mask: cells whose centre is solid

@@ -141,7 +141,11 @@ class MacSystem:
     aperture : numpy.ndarray of float32 or None
         Cut-cell continuity (:mod:`flowup.flow.cutcell`): the fluid area fraction of each
         velocity unknown's face (blocks concatenated), which weights its column of the
-        divergence and its row of the gradient; None: every face is open (1).
+        divergence and its row of the gradient; None: every face that carries an unknown
+        has weight 1 (no cut cells, or cut cells with ``face_weights = "midpoint"``).
+    cut_cells : bool
+        The system was assembled with cut-cell ``apertures`` (connectivity through open
+        faces, Shortley-Weller walls by default); :attr:`aperture` may still be None.
     eliminated : Eliminated or None
         Velocity unknowns taken out of the linear system exactly
         (:class:`Eliminated`); None: none.
@@ -168,6 +172,7 @@ class MacSystem:
     aperture: np.ndarray | None = None
     eliminated: Eliminated | None = None
     dead_ends: DeadEnds | None = None
+    cut_cells: bool = False
 
     @property
     def n_u_blocks(self) -> tuple[int, int, int]:
@@ -923,8 +928,12 @@ def assemble(
     periodic = axis is None
     ncell = fluid.size
 
+    weighted = False  # some open face has a flux weight other than 1
     if apertures is not None:
         apertures = tuple(np.asarray(a, dtype=np.float32) for a in apertures)
+        # midpoint weights are 0 or 1: the unknowns need no per-face weight (saves a
+        # float per unknown; multiplying by 1 changes no bit)
+        weighted = any(bool(np.any((a != 0) & (a != 1))) for a in apertures)
     if periodic:
         if fluid.all():
             raise ValueError("periodic cell has no solid: the permeability is unbounded")
@@ -1026,7 +1035,7 @@ def assemble(
         is_outlet = (coords[d] == nd) if (not periodic and d == axis) else np.zeros(nu, bool)
         w = np.where(is_outlet, 0.5, 1.0)
         weights.append(w)
-        apd = None if apertures is None else apertures[d].reshape(-1)[dofs_g].astype(float)
+        apd = apertures[d].reshape(-1)[dofs_g].astype(float) if weighted else None
         if apd is not None:
             face_ap.append(apd)
         ud_flat = None
@@ -1267,7 +1276,7 @@ def assemble(
         eliminated = Eliminated(
             face_dofs=tuple(f.astype(ix, copy=False) for f in el_dofs),  # type: ignore[arg-type]
             diagonal=diag_e, rhs=rhs_e, force=np.concatenate(el_force).astype(float),
-            aperture=None if apertures is None else np.concatenate(el_ap),
+            aperture=np.concatenate(el_ap) if weighted else None,
             gradient=G_e,
             face_cells=(np.concatenate(el_left).astype(ix), np.concatenate(el_right).astype(ix)))
     del el_dofs, el_diag, el_rhs, el_force, el_ap, el_left, el_right, ge_rows, ge_cols, ge_vals
@@ -1313,9 +1322,10 @@ def assemble(
         face_cells=fc,
         full_to_reduced=full_to_reduced,
         component=component,
-        aperture=None if apertures is None else np.concatenate(face_ap).astype(np.float32),
+        aperture=np.concatenate(face_ap).astype(np.float32) if weighted else None,
         eliminated=eliminated,
         dead_ends=dead_ends,
+        cut_cells=apertures is not None,
     )
 
 

@@ -240,7 +240,7 @@ def _mass_kind(system: MacSystem, mass: str) -> str:
     """``"local"`` or ``"identity"`` for a ``mass`` option (``"auto"``: local with cut
     cells)."""
     if mass == "auto":
-        return "local" if system.aperture is not None else "identity"
+        return "local" if system.cut_cells else "identity"
     if mass not in MASS_COEF:
         raise ValueError(f"unknown mass option {mass!r}; choose from "
                          f"{['auto', *MASS_COEF]}")
