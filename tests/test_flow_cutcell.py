@@ -88,6 +88,33 @@ def test_sampled_fraction_is_the_direct_sample_count(periodic):
             assert 0.05 < got.mean() < 0.95  # the spheres do cut the grid
 
 
+@pytest.mark.parametrize("samples", [3, 4, 16])
+def test_counts_are_the_sampled_fractions_exactly(samples):
+    """cut_cells stores solid-sample counts (one byte each up to 6 / 15 samples per edge
+    for cells / faces); read as fractions, thresholded and weighted they are the float32
+    fractions of sampled_fraction, bit for bit."""
+    c, r = random_spheres(25, 12.0, 4)
+    surf = SphereSurface(c + [1.0, 0, 0], r, (14, 12, 12), box_lo=(1.0, 0.0, 0.0))
+    cut = cut_cells(surf, samples=samples, face_weights="aperture")
+    assert cut.samples == samples
+    assert cut.volume_data.dtype == (np.uint8 if samples <= 6 else np.uint16)
+    assert cut.aperture_data[0].dtype == (np.uint8 if samples <= 15 else np.uint16)
+    np.testing.assert_array_equal(
+        cut.volume, (1.0 - cut.volume_data / float(samples**3)).astype(np.float32))
+    kw = dict(periodic=False, box_lo=surf.box_lo, box_hi=surf.box_hi)
+    np.testing.assert_array_equal(
+        cut.volume, sampled_fraction(surf.centres, surf.radii, cut.shape, None, samples, **kw))
+    as_fractions = CutCells(cut.volume, cut.apertures, cut.phi_min, cut.aperture_min,
+                            "aperture", cut.closed)
+    assert as_fractions.samples is None and as_fractions.volume.dtype == np.float32
+    np.testing.assert_array_equal(cut.fluid, as_fractions.fluid)
+    for a, b in zip(cut.open_apertures(), as_fractions.open_apertures(), strict=True):
+        assert a.dtype == b.dtype == np.float32
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="counts"):
+        CutCells(cut.volume, cut.apertures, samples=samples)
+
+
 def test_fractions_periodic_wrap_and_box_clip():
     """A sphere across the periodic boundary has the volume of one inside the grid; an
     inflow surface clips the spheres to the box (the pad before ``box_lo`` is fluid)."""

@@ -86,17 +86,39 @@ def check_solid_faces(solid_faces: str) -> str:
     return solid_faces
 
 
+def _count_dtype(per_entry: int):
+    """The smallest unsigned integer type that holds ``0 .. per_entry``."""
+    for dtype in (np.uint8, np.uint16, np.uint32):
+        if per_entry <= np.iinfo(dtype).max:
+            return dtype
+    raise ValueError(f"{per_entry} samples per entry is too many")
+
+
+def _fraction_table(per_entry: int) -> np.ndarray:
+    """``table[c]``: the float32 fluid fraction of an entry with ``c`` solid samples of
+    ``per_entry`` (the very values :func:`sampled_fraction` returns)."""
+    return (1.0 - np.arange(per_entry + 1) / float(per_entry)).astype(np.float32)
+
+
 @dataclass(frozen=True)
 class CutCells:
     """Fluid fractions of the cells and faces of a grid (cut-cell continuity).
 
+    :func:`cut_cells` stores the sampled fractions exactly, as the number of solid samples
+    of each cell and face (one byte each with up to 15 samples per edge: a quarter of the
+    float32 fractions, 100 MB less at 200^3); a geometry with other fractions (e.g. the
+    test geometries) passes float arrays and no ``samples``. Read them as fractions
+    through :attr:`volume` and :attr:`apertures` (float32, computed on each access).
+
     Attributes
     ----------
-    volume : numpy.ndarray of float32, shape ``shape``
-        Fluid volume fraction of each cell, in [0, 1].
-    apertures : tuple of 3 numpy.ndarray of float32
-        Fluid area fraction of each face of component ``d``, arrays of the face-node
-        shape (``shape`` with ``n_d + 1`` along ``d``, ``n_d`` when periodic), in [0, 1].
+    volume_data : numpy.ndarray, shape ``shape``
+        The fluid volume fraction of each cell, in [0, 1] (float), or with ``samples`` its
+        number of solid samples (of ``samples^3``, unsigned integers).
+    aperture_data : tuple of 3 numpy.ndarray
+        The fluid area fraction of each face of component ``d``, arrays of the face-node
+        shape (``shape`` with ``n_d + 1`` along ``d``, ``n_d`` when periodic), in [0, 1]
+        (float), or with ``samples`` its number of solid samples (of ``samples^2``).
     phi_min, aperture_min : float
         Thresholds: cells with ``volume >= phi_min`` carry pressure, faces with
         ``aperture >= aperture_min`` velocity.
@@ -106,14 +128,29 @@ class CutCells:
         Faces that carry no velocity whatever their aperture, arrays of the face-node
         shape: those whose centre lies inside a sphere (``cut_cells(solid_faces=
         "closed")``, the default), or None (none closed).
+    samples : int or None
+        Sub-samples per cell edge of sampled counts; None: the data are fractions.
+
+    Examples
+    --------
+    One cell of 8 samples with 2 solid, its x faces of 4 samples with 1 and 4 solid:
+
+    >>> flat = np.zeros((1, 1, 2), np.uint8), np.zeros((1, 2, 1), np.uint8)
+    >>> cut = CutCells(np.array([[[2]]], np.uint8),
+    ...                (np.array([[[1]], [[4]]], np.uint8), *flat), samples=2)
+    >>> float(cut.volume[0, 0, 0]), cut.apertures[0].ravel().tolist()
+    (0.75, [0.75, 0.0])
+    >>> [w.ravel().tolist() for w in cut.open_apertures()][0]
+    [1.0, 0.0]
     """
 
-    volume: np.ndarray
-    apertures: tuple[np.ndarray, np.ndarray, np.ndarray]
+    volume_data: np.ndarray
+    aperture_data: tuple[np.ndarray, np.ndarray, np.ndarray]
     phi_min: float = PHI_MIN
     aperture_min: float = APERTURE_MIN
     face_weights: str = "midpoint"
     closed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    samples: int | None = None
 
     def __post_init__(self) -> None:
         if self.face_weights not in FACE_WEIGHTS:
@@ -121,14 +158,49 @@ class CutCells:
                              f"{list(FACE_WEIGHTS)}")
         if self.closed is not None and (len(self.closed) != 3 or any(
                 np.shape(c) != np.shape(a)
-                for c, a in zip(self.closed, self.apertures, strict=True))):
+                for c, a in zip(self.closed, self.aperture_data, strict=True))):
             raise ValueError("closed faces must have the shapes of the apertures, got "
                              f"{[np.shape(c) for c in self.closed]}")
+        if self.samples is not None:
+            if int(self.samples) < 1:
+                raise ValueError(f"samples must be >= 1, got {self.samples!r}")
+            arrays = (self.volume_data, *self.aperture_data)
+            if any(np.asarray(a).dtype.kind != "u" for a in arrays):
+                raise ValueError("with samples, the data are unsigned solid-sample counts")
+
+    def _table(self, per_entry_power: int) -> np.ndarray:
+        return _fraction_table(int(self.samples) ** per_entry_power)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Cell-grid shape."""
+        return tuple(np.shape(self.volume_data))
+
+    @property
+    def volume(self) -> np.ndarray:
+        """Fluid volume fraction of each cell (float32, in [0, 1])."""
+        if self.samples is None:
+            return np.asarray(self.volume_data)
+        return self._table(3)[self.volume_data]
+
+    @property
+    def apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fluid area fraction of each face, per component (float32, in [0, 1])."""
+        if self.samples is None:
+            return tuple(np.asarray(a) for a in self.aperture_data)  # type: ignore[return-value]
+        table = self._table(2)
+        return tuple(table[a] for a in self.aperture_data)  # type: ignore[return-value]
+
+    def _at_least(self, data: np.ndarray, power: int, threshold: float) -> np.ndarray:
+        # the comparison of the float32 fractions, made once per possible count
+        if self.samples is None:
+            return np.asarray(data) >= threshold
+        return (self._table(power) >= threshold)[data]
 
     @property
     def fluid(self) -> np.ndarray:
         """Cells that carry a pressure unknown (before connectivity)."""
-        return self.volume >= self.phi_min
+        return self._at_least(self.volume_data, 3, self.phi_min)
 
     def open_apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Flux weights of the faces: 0 below ``aperture_min`` and on the ``closed``
@@ -136,11 +208,16 @@ class CutCells:
         keep_area = self.face_weights == "aperture"
         closed = self.closed or (None, None, None)
         out = []
-        for a, shut in zip(self.apertures, closed, strict=True):
-            w = np.where(a >= self.aperture_min, a if keep_area else 1.0, 0.0)
+        for d, shut in enumerate(closed):
+            data = self.aperture_data[d]
+            open_face = self._at_least(data, 2, self.aperture_min)
+            if keep_area:
+                w = np.where(open_face, self.apertures[d], np.float32(0.0))
+            else:
+                w = open_face.astype(np.float32)
             if shut is not None:
                 w[shut] = 0.0
-            out.append(w.astype(np.float32))
+            out.append(w.astype(np.float32, copy=False))
         return tuple(out)  # type: ignore[return-value]
 
 
@@ -175,18 +252,18 @@ def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,
     periodic = bool(surface.periodic)
     kw = dict(periodic=periodic, box_lo=surface.box_lo, box_hi=surface.box_hi,
               spacing=surface.spacing)
-    volume = sampled_fraction(surface.centres, surface.radii, shape, None, samples, **kw)
+    volume = solid_samples(surface.centres, surface.radii, shape, None, samples, **kw)
     aps, closed = [], []
     for d in range(3):
         gshape = list(shape)
         if not periodic:
             gshape[d] += 1
-        aps.append(sampled_fraction(surface.centres, surface.radii, tuple(gshape), d,
-                                    samples, **kw))
+        aps.append(solid_samples(surface.centres, surface.radii, tuple(gshape), d,
+                                 samples, **kw))
         if solid_faces == "closed":
             closed.append(surface.inside_nodes(d, tuple(gshape)))
     return CutCells(volume, tuple(aps), float(phi_min), float(aperture_min), face_weights,
-                    tuple(closed) if closed else None)
+                    tuple(closed) if closed else None, samples=int(samples))
 
 
 def boundary_options(boundary: str, fluid: np.ndarray, surface=None,
@@ -225,7 +302,34 @@ def sampled_fraction(
     box_hi: tuple[float, float, float] | None = None,
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
 ) -> np.ndarray:
-    """Fluid fraction of cells (``d`` None) or faces of component ``d``, sampled.
+    """Fluid fraction of cells (``d`` None) or faces of component ``d``, sampled:
+    ``1 - solid / samples^n`` of :func:`solid_samples` (``n`` = 3 for cells, 2 for faces)
+    as float32, shape ``shape``.
+
+    A sphere of radius 0.5 on the far corner of cell (0, 0, 0) covers 4 of its 64 samples
+    (the exact fraction is 1 - pi / 48 = 0.9346):
+
+    >>> corner = np.array([[1.0, 1.0, 1.0]])
+    >>> float(sampled_fraction(corner, [0.5], (2, 2, 2), None, 4)[0, 0, 0])
+    0.9375
+    """
+    counts = solid_samples(centres, radii, shape, d, samples, periodic, box_lo, box_hi,
+                           spacing)
+    return _fraction_table(int(samples) ** (3 if d is None else 2))[counts]
+
+
+def solid_samples(
+    centres: np.ndarray,
+    radii: np.ndarray,
+    shape: tuple[int, int, int],
+    d: int | None,
+    samples: int,
+    periodic: bool = False,
+    box_lo: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    box_hi: tuple[float, float, float] | None = None,
+    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
+) -> np.ndarray:
+    """Number of solid samples of each cell (``d`` None) or face of component ``d``.
 
     Cell ``(i, j, k)`` is sampled at ``(i + (a + 1/2)/s, ...)``, ``a = 0 .. s-1``, on
     every axis; a face of component ``d`` at index ``m`` at ``x_d = m`` and the same
@@ -247,7 +351,9 @@ def sampled_fraction(
 
     Returns
     -------
-    numpy.ndarray of float32, shape ``shape``
+    numpy.ndarray of unsigned int, shape ``shape``
+        In ``0 .. samples^3`` (cells) or ``0 .. samples^2`` (faces), of the smallest
+        unsigned type that holds them (uint8 up to 6 samples for cells, 15 for faces).
     """
     s = int(samples)
     shape = tuple(int(x) for x in shape)
@@ -323,7 +429,7 @@ def sampled_fraction(
                 # int8 operands: numpy's fast path of ufunc.at (30x the Python-int one)
                 np.add.at(flat, starts[keep], np.int8(1))
                 np.add.at(flat, ends[keep], np.int8(-1))
-    counts = np.empty(shape, dtype=np.int32)
+    counts = np.empty(shape, dtype=_count_dtype(int(k.prod())))
     running = np.zeros(ncols, dtype=np.int8)  # spheres over each sample of the plane
     layer = np.zeros(ncols, dtype=np.uint8)  # solid samples of the current cell layer
     for z in range(n2):
@@ -339,4 +445,4 @@ def sampled_fraction(
             counts[:, :, z // k[2]] = cell
             layer[:] = 0
     del cover, flat, running, layer
-    return (1.0 - counts / float(k.prod())).astype(np.float32)
+    return counts

@@ -471,8 +471,8 @@ def _apertures(fluid: np.ndarray, cut) -> tuple[np.ndarray, ...] | None:
     against the pressure mask the caller passes (``cut.fluid``)."""
     if cut is None:
         return None
-    if cut.volume.shape != fluid.shape:
-        raise ValueError(f"cut-cell fractions {cut.volume.shape} do not match the fluid "
+    if cut.shape != fluid.shape:
+        raise ValueError(f"cut-cell fractions {cut.shape} do not match the fluid "
                          f"mask {fluid.shape}")
     if not np.array_equal(cut.fluid, fluid):
         raise ValueError("with cut-cell continuity the fluid mask must be cut.fluid "
