@@ -198,3 +198,28 @@ def test_wrapping_components_through_open_faces():
     seam = [a.copy() for a in open_faces]
     seam[0][0, 1, 1] = 0.0  # the ring's crossing of the x face is closed
     assert not mac.wrapping(fluid, seam).any()
+
+
+@pytest.mark.parametrize("layout", ["inflow", "periodic"])
+def test_aperture_labels_are_the_components_through_open_faces(layout):
+    """With every face open the components are scipy.ndimage.label's (same numbering up to
+    a permutation); closing the faces of one plane splits them there, and only there."""
+    import scipy.ndimage as ndi
+
+    rng = np.random.default_rng(3)
+    mask = rng.random((9, 8, 7)) > 0.4
+    extra = 1 if layout == "inflow" else 0
+    shapes = [tuple(n + (extra if j == d else 0) for j, n in enumerate(mask.shape))
+              for d in range(3)]
+    opened = [np.ones(s, dtype=np.float32) for s in shapes]
+    lab, n = mac.aperture_labels(mask, opened)
+    ref, nref = ndi.label(mask)
+    assert n == nref and np.array_equal(lab > 0, mask)
+    pairs = set(zip(lab[mask].tolist(), ref[mask].tolist(), strict=True))
+    assert len(pairs) == n  # a one-to-one map of the labels
+    cut = [a.copy() for a in opened]
+    cut[0][4] = 0.0  # the x faces between cells x = 3 and x = 4
+    lab2, n2 = mac.aperture_labels(mask, cut)
+    left, right = ndi.label(mask[:4]), ndi.label(mask[4:])
+    assert n2 == left[1] + right[1]
+    assert not set(lab2[:4][mask[:4]].tolist()) & set(lab2[4:][mask[4:]].tolist())

@@ -604,28 +604,32 @@ def aperture_labels(mask: np.ndarray, apertures) -> tuple[np.ndarray, int]:
     ``mask``.
     """
     shape = mask.shape
-    flat_mask = mask.reshape(-1)
     # the graph over the mask cells only (numbered 0..m-1): half the nodes of the grid
     # on a packing, and connected_components' labels are then the components themselves
-    node = np.full(mask.size, -1, dtype=np.int64)
-    cells = np.flatnonzero(flat_mask)
-    node[cells] = np.arange(cells.size)
+    cells = np.flatnonzero(mask.reshape(-1))
+    idx = np.int32 if cells.size < 2**31 - 1 else np.int64
+    node = np.full(mask.size, -1, dtype=idx)
+    node[cells] = np.arange(cells.size, dtype=idx)
     node = node.reshape(shape)
-    rows, cols = [], []
+    # each cell's link to its upper neighbour along d (-1: none) is entry d of its row:
+    # the CSR arrays directly, without the COO sort (half the time at 200^3)
+    upper = np.full((cells.size, 3), -1, dtype=idx)
     for d in range(3):
         nd = shape[d]
         lo = _take(node, d, 0, nd - 1)
         hi = _take(node, d, 1, nd)
         ok = (_take(np.asarray(apertures[d]), d, 1, nd) > 0) & (lo >= 0) & (hi >= 0)
-        rows.append(lo[ok])
-        cols.append(hi[ok])
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
-    del rows, cols
+        upper[lo[ok], d] = hi[ok]
+    del node
+    linked = upper >= 0
+    indptr = np.zeros(cells.size + 1, dtype=idx)
+    np.cumsum(linked.sum(axis=1, dtype=idx), out=indptr[1:])
+    indices = upper[linked]
+    del upper, linked
     # float64 data (csgraph converts to it anyway); weak components of the one-way
     # links are the undirected components, without the symmetrised copy
-    g = sp.csr_matrix((np.ones(r.size), (r, c)), shape=(cells.size,) * 2)
-    del r, c
+    g = sp.csr_matrix((np.ones(indices.size), indices, indptr), shape=(cells.size,) * 2)
+    del indices, indptr
     n, comp = connected_components(g, directed=True, connection="weak")
     out = np.zeros(mask.size, dtype=np.int64)
     out[cells] = comp + 1
