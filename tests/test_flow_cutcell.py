@@ -115,6 +115,29 @@ def test_counts_are_the_sampled_fractions_exactly(samples):
         CutCells(cut.volume, cut.apertures, samples=samples)
 
 
+@pytest.mark.parametrize("axis", [0, None])
+def test_open_face_masks_assemble_the_float_weight_system(axis):
+    """With midpoint weights the solver passes the bool open faces (a quarter of the
+    memory of float32 weights); the assembled system is the same, entry for entry."""
+    c, r = random_spheres(25, 12.0, 4)
+    periodic = axis is None
+    shift = [0.0, 0, 0] if periodic else [1.0, 0, 0]
+    shape = (12, 12, 12) if periodic else (14, 12, 12)
+    surf = SphereSurface(c + shift, r, shape, periodic=periodic,
+                         box_lo=(0.0, 0.0, 0.0) if periodic else (1.0, 0.0, 0.0))
+    cut = cut_cells(surf)
+    masks = cut.flux_weights()
+    assert all(m.dtype == bool for m in masks)
+    assert all(np.array_equal(m, w == 1) for m, w in zip(masks, cut.open_apertures(),
+                                                         strict=True))
+    a = mac.assemble(cut.fluid, axis, surface=surf, apertures=masks)
+    b = mac.assemble(cut.fluid, axis, surface=surf, apertures=cut.open_apertures())
+    for x, y in [*zip(a.A, b.A, strict=True), (a.G, b.G)]:
+        assert (x != y).nnz == 0
+    np.testing.assert_array_equal(a.rhs, b.rhs)
+    assert a.cut_cells and a.aperture is None and b.aperture is None
+
+
 def test_fractions_periodic_wrap_and_box_clip():
     """A sphere across the periodic boundary has the volume of one inside the grid; an
     inflow surface clips the spheres to the box (the pad before ``box_lo`` is fluid)."""

@@ -202,23 +202,36 @@ class CutCells:
         """Cells that carry a pressure unknown (before connectivity)."""
         return self._at_least(self.volume_data, 3, self.phi_min)
 
-    def open_apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Flux weights of the faces: 0 below ``aperture_min`` and on the ``closed``
-        faces, else the aperture (``face_weights = "aperture"``) or 1 (``"midpoint"``)."""
-        keep_area = self.face_weights == "aperture"
+    def open_faces(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Faces that can carry a velocity unknown (bool, per component): aperture at
+        least ``aperture_min`` and not ``closed``."""
         closed = self.closed or (None, None, None)
         out = []
-        for d, shut in enumerate(closed):
-            data = self.aperture_data[d]
+        for data, shut in zip(self.aperture_data, closed, strict=True):
             open_face = self._at_least(data, 2, self.aperture_min)
-            if keep_area:
-                w = np.where(open_face, self.apertures[d], np.float32(0.0))
-            else:
-                w = open_face.astype(np.float32)
             if shut is not None:
-                w[shut] = 0.0
-            out.append(w.astype(np.float32, copy=False))
+                open_face &= ~shut
+            out.append(open_face)
         return tuple(out)  # type: ignore[return-value]
+
+    def open_apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Flux weights of the faces (float32): 0 where not :meth:`open_faces`, else the
+        aperture (``face_weights = "aperture"``) or 1 (``"midpoint"``)."""
+        keep_area = self.face_weights == "aperture"
+        out = []
+        for d, open_face in enumerate(self.open_faces()):
+            if keep_area:
+                out.append(np.where(open_face, self.apertures[d], np.float32(0.0)))
+            else:
+                out.append(open_face.astype(np.float32))
+        return tuple(out)  # type: ignore[return-value]
+
+    def flux_weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """What :func:`flowup.flow.mac.assemble` takes as ``apertures``: the bool
+        :meth:`open_faces` with midpoint weights (all 1), else :meth:`open_apertures`."""
+        if self.face_weights == "midpoint":
+            return self.open_faces()
+        return self.open_apertures()
 
 
 def cut_cells(surface, samples: int = SAMPLES, phi_min: float = PHI_MIN,

@@ -881,7 +881,9 @@ def assemble(
         Only faces with a positive aperture between two active cells carry velocity
         unknowns; the gradient and divergence of a face are weighted by its aperture, and
         cells are connected through open faces only. ``fluid`` is then the cut-cell
-        pressure mask (:attr:`flowup.flow.cutcell.CutCells.fluid`).
+        pressure mask (:attr:`flowup.flow.cutcell.CutCells.fluid`). Bool arrays are the
+        open faces with weight 1 (:meth:`flowup.flow.cutcell.CutCells.open_faces`, a
+        quarter of the memory of float weights).
     eliminate : bool
         Take the decoupled velocity unknowns out of the system exactly
         (:class:`Eliminated`; default). False: keep every face unknown.
@@ -934,10 +936,12 @@ def assemble(
 
     weighted = False  # some open face has a flux weight other than 1
     if apertures is not None:
-        apertures = tuple(np.asarray(a, dtype=np.float32) for a in apertures)
+        apertures = tuple(np.asarray(a) if np.asarray(a).dtype == bool
+                          else np.asarray(a, dtype=np.float32) for a in apertures)
         # midpoint weights are 0 or 1: the unknowns need no per-face weight (saves a
         # float per unknown; multiplying by 1 changes no bit)
-        weighted = any(bool(np.any((a != 0) & (a != 1))) for a in apertures)
+        weighted = any(a.dtype != bool and bool(np.any((a != 0) & (a != 1)))
+                       for a in apertures)
     if periodic:
         if fluid.all():
             raise ValueError("periodic cell has no solid: the permeability is unbounded")

@@ -477,7 +477,7 @@ def _apertures(fluid: np.ndarray, cut) -> tuple[np.ndarray, ...] | None:
     if not np.array_equal(cut.fluid, fluid):
         raise ValueError("with cut-cell continuity the fluid mask must be cut.fluid "
                          "(cells with volume fraction >= phi_min)")
-    return cut.open_apertures()
+    return cut.flux_weights()
 
 
 # --------------------------------------------------------------------------- public API
