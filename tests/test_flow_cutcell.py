@@ -585,3 +585,35 @@ def test_local_mass_term_is_the_local_schur_diagonal(periodic):
     assert all(x.converged and x.attempts[0].startswith("bicgstab") for x in runs)
     for a, b in zip(runs[0].velocity, runs[1].velocity, strict=True):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-7 * abs(runs[1].velocity[0]).max())
+
+
+@pytest.mark.parametrize("spacing", [(1.0, 1.0, 1.0), (1.0, 1.0, 2.0), (1.0, 0.5, 1.0)])
+def test_schur_approximation_is_gt_w_g_with_face_areas(spacing):
+    """The preconditioner's face-by-face Schur matrix is G^T diag(W) G (+ the eliminated
+    faces' G_e^T D_e^-1 G_e) with the assembled G, whose entries carry the aperture
+    weights and, on anisotropic cells, the face areas 1 / r_d: it used to leave the areas
+    out (cutcell on cells of aspect 2: 41 -> 27 iterations; 198 -> 101 at aspect 1/2)."""
+    import scipy.sparse as sps
+
+    from flowup.flow.precond import _flux_weighted, local_schur_diagonal, schur_matrix
+
+    sp_ = np.asarray(spacing)
+    shape = tuple(int(round(16 / s)) for s in spacing)
+    c, r = random_spheres(30, 16.0, 5)
+    surf = SphereSurface(c / sp_, r, shape, periodic=True, spacing=spacing)
+    cut = cut_cells(surf, face_weights="aperture")
+    rs = tuple(float(s) for s in sp_ / np.prod(sp_) ** (1 / 3))
+    system = mac.assemble(cut.fluid, None, surface=surf, apertures=cut.open_apertures(),
+                          spacing=rs)
+    assert system.eliminated is not None and system.aperture is not None
+    dinv = np.concatenate([1.0 / a.diagonal() for a in system.A])
+    S = schur_matrix(system, _flux_weighted(system, dinv.copy()))
+    G, el = system.G.tocsr(), system.eliminated
+    ref = (G.T @ sps.diags(dinv) @ G
+           + el.gradient.T @ sps.diags(1.0 / el.diagonal) @ el.gradient)
+    keep = system.full_to_reduced >= 0  # S spans the pinned cells too
+    np.testing.assert_allclose(S.toarray()[np.ix_(keep, keep)], ref.toarray(), rtol=1e-12,
+                               atol=1e-14)
+    np.testing.assert_allclose(
+        local_schur_diagonal(system, _flux_weighted(system, dinv.copy()))[keep],
+        _local_schur_diagonal(system), rtol=1e-12)

@@ -9,8 +9,9 @@ Upper block-triangular form ``P = [[A~, G], [0, -S~]]`` applied from the right:
   the velocity response to a uniform force, makes ``G^T W G`` the Darcy-scale
   transmissibility of the pore network (long pressure waves); ``c M^{-1}`` covers the
   short waves. ``M`` is the local (SIMPLE) Schur diagonal ``m_i = sum_f w_f^2 / a_ff``
-  over the faces of cell ``i`` (``w_f`` the flux weight; the face areas of anisotropic
-  cells left out, as in ``G^T W G``; ``mass="local"``): 1 for a cell in the open on the
+  over the faces of cell ``i`` (``w_f`` the gradient entry of face ``f``: its flux
+  weight times its area on anisotropic cells, as in ``G^T W G``; ``mass="local"``):
+  1 for a cell in the open on the
   unit grid, as the pressure mass matrix times the viscosity there, but small for a
   cell whose faces sit next to walls (large ``a_ff``: the Shortley-Weller walls of the
   cut cells), where a unit mass overweights the short-wave term (2026-12-24: cut cells
@@ -260,11 +261,25 @@ def _mass_term(system: MacSystem, coef: float) -> np.ndarray:
     return out
 
 
+def _row_scale(g: sp.csr_matrix) -> np.ndarray:
+    """The magnitude of each row of a gradient matrix: ``|G_fi|`` is the same for the (one
+    or two) cells of face ``f``, the face area times its flux weight."""
+    g = sp.csr_matrix(g)
+    out = np.zeros(g.shape[0])
+    full = np.diff(g.indptr) > 0
+    if g.nnz:
+        out[full] = np.maximum.reduceat(np.abs(g.data), g.indptr[:-1][full])
+    return out
+
+
 def _flux_weighted(system: MacSystem, w: np.ndarray) -> np.ndarray:
-    """``w`` times the squared flux weight of each kept face (cut cells: the G rows are
-    scaled by the aperture), in place; ``w`` unchanged without cut cells."""
-    if system.aperture is not None:
-        w *= system.aperture.astype(np.float64) ** 2
+    """``w`` times the squared gradient entry of each kept face, in place, so that the
+    face-by-face Schur matrix is ``G^T diag(w) G``: the aperture of a cut-cell face and
+    the face area ``1 / r_d`` of anisotropic cells (1 on cubes with unit weights, where
+    nothing changes)."""
+    scale = _row_scale(system.G)
+    if np.any(scale != 1.0):
+        w *= scale**2
     return w
 
 
@@ -275,8 +290,9 @@ def _face_groups(system: MacSystem, W: np.ndarray) -> list[tuple]:
     el = system.eliminated
     if el is not None and el.diagonal.size:
         w_e = 1.0 / el.diagonal
-        if el.aperture is not None:
-            w_e *= el.aperture.astype(np.float64) ** 2
+        scale = _row_scale(el.gradient)
+        if np.any(scale != 1.0):
+            w_e *= scale**2
         groups.append((*el.face_cells, w_e, el.n_blocks))
     return groups
 
