@@ -48,6 +48,7 @@ Coordinates are in voxel units as in :mod:`flowup.flow.subvoxel`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -304,20 +305,12 @@ def boundary_options(boundary: str, fluid: np.ndarray, surface=None,
     return cut.fluid, {"surface": surface, "cut": cut}
 
 
-def sampled_fraction(
-    centres: np.ndarray,
-    radii: np.ndarray,
-    shape: tuple[int, int, int],
-    d: int | None,
-    samples: int,
-    periodic: bool = False,
-    box_lo: tuple[float, float, float] = (0.0, 0.0, 0.0),
-    box_hi: tuple[float, float, float] | None = None,
-    spacing: tuple[float, float, float] = (1.0, 1.0, 1.0),
-) -> np.ndarray:
+def sampled_fraction(centres: np.ndarray, radii: np.ndarray, shape: tuple[int, int, int],
+                     d: int | None, samples: int, **geometry: Any) -> np.ndarray:
     """Fluid fraction of cells (``d`` None) or faces of component ``d``, sampled:
     ``1 - solid / samples^n`` of :func:`solid_samples` (``n`` = 3 for cells, 2 for faces)
-    as float32, shape ``shape``.
+    as float32, shape ``shape``; ``geometry``: its ``periodic``, ``box_lo``, ``box_hi``,
+    ``spacing``.
 
     A sphere of radius 0.5 on the far corner of cell (0, 0, 0) covers 4 of its 64 samples
     (the exact fraction is 1 - pi / 48 = 0.9346):
@@ -326,8 +319,7 @@ def sampled_fraction(
     >>> float(sampled_fraction(corner, [0.5], (2, 2, 2), None, 4)[0, 0, 0])
     0.9375
     """
-    counts = solid_samples(centres, radii, shape, d, samples, periodic, box_lo, box_hi,
-                           spacing)
+    counts = solid_samples(centres, radii, shape, d, samples, **geometry)
     return _fraction_table(int(samples) ** (3 if d is None else 2))[counts]
 
 
