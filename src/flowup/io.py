@@ -225,7 +225,8 @@ def write_atomic(path: str | os.PathLike, write: Callable[[Path], Any],
     DEM data file). The temporary name is ``.NAME.PID`` + ``tmp_suffix`` in the same
     directory, so the rename is atomic on one file system. A process killed between the
     write and the rename (``kill -9``, a cluster's time limit) cannot clean up; its temporary
-    file is removed by the next writer of the same ``path`` once its PID is no longer alive.
+    file is removed by the next writer of the same ``path`` once its PID is no longer alive
+    (on a shared file system, alive on this host: the workflow runs one job per output).
 
     Examples
     --------

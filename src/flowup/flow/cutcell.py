@@ -106,10 +106,11 @@ class CutCells:
     """Fluid fractions of the cells and faces of a grid (cut-cell continuity).
 
     :func:`cut_cells` stores the sampled fractions exactly, as the number of solid samples
-    of each cell and face (one byte each with up to 15 samples per edge: a quarter of the
-    float32 fractions, 100 MB less at 200^3); a geometry with other fractions (e.g. the
-    test geometries) passes float arrays and no ``samples``. Read them as fractions
-    through :attr:`volume` and :attr:`apertures` (float32, computed on each access).
+    of each cell and face (one byte each up to 6 samples per edge for cells, 15 for faces:
+    a quarter of the float32 fractions, 100 MB less at 200^3); a geometry with other
+    fractions (e.g. the test geometries) passes float arrays and no ``samples``. Read
+    them as fractions through :attr:`volume` and :attr:`apertures` (float32 from the
+    counts, computed on each access; the given arrays otherwise).
 
     Attributes
     ----------
@@ -179,14 +180,15 @@ class CutCells:
 
     @property
     def volume(self) -> np.ndarray:
-        """Fluid volume fraction of each cell (float32, in [0, 1])."""
+        """Fluid volume fraction of each cell, in [0, 1] (float32 from counts)."""
         if self.samples is None:
             return np.asarray(self.volume_data)
         return self._table(3)[self.volume_data]
 
     @property
     def apertures(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Fluid area fraction of each face, per component (float32, in [0, 1])."""
+        """Fluid area fraction of each face, per component, in [0, 1] (float32 from
+        counts)."""
         if self.samples is None:
             return tuple(np.asarray(a) for a in self.aperture_data)  # type: ignore[return-value]
         table = self._table(2)
@@ -221,10 +223,8 @@ class CutCells:
         keep_area = self.face_weights == "aperture"
         out = []
         for d, open_face in enumerate(self.open_faces()):
-            if keep_area:
-                out.append(np.where(open_face, self.apertures[d], np.float32(0.0)))
-            else:
-                out.append(open_face.astype(np.float32))
+            w = np.where(open_face, self.apertures[d], 0.0) if keep_area else open_face
+            out.append(w.astype(np.float32))
         return tuple(out)  # type: ignore[return-value]
 
     def flux_weights(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
