@@ -146,6 +146,9 @@ class MacSystem:
     cut_cells : bool
         The system was assembled with cut-cell ``apertures`` (connectivity through open
         faces, Shortley-Weller walls by default); :attr:`aperture` may still be None.
+    face_area : tuple of 3 float
+        Face area ``1 / r_d`` of each component's faces (1 on cubes): with the aperture,
+        the magnitude of every gradient entry of a face of component ``d``.
     eliminated : Eliminated or None
         Velocity unknowns taken out of the linear system exactly
         (:class:`Eliminated`); None: none.
@@ -173,6 +176,7 @@ class MacSystem:
     eliminated: Eliminated | None = None
     dead_ends: DeadEnds | None = None
     cut_cells: bool = False
+    face_area: tuple[float, float, float] = (1.0, 1.0, 1.0)
 
     @property
     def n_u_blocks(self) -> tuple[int, int, int]:
@@ -1334,6 +1338,7 @@ def assemble(
         eliminated=eliminated,
         dead_ends=dead_ends,
         cut_cells=apertures is not None,
+        face_area=tuple(float(a) for a in area),  # type: ignore[arg-type]
     )
 
 

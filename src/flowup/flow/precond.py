@@ -261,38 +261,33 @@ def _mass_term(system: MacSystem, coef: float) -> np.ndarray:
     return out
 
 
-def _row_scale(g: sp.csr_matrix) -> np.ndarray:
-    """The magnitude of each row of a gradient matrix: ``|G_fi|`` is the same for the (one
-    or two) cells of face ``f``, the face area times its flux weight."""
-    g = sp.csr_matrix(g)
-    out = np.zeros(g.shape[0])
-    full = np.diff(g.indptr) > 0
-    if g.nnz:
-        out[full] = np.maximum.reduceat(np.abs(g.data), g.indptr[:-1][full])
-    return out
+def _gradient_squared(w: np.ndarray, aperture: np.ndarray | None,
+                      face_area: tuple[float, float, float],
+                      blocks: tuple[int, int, int]) -> np.ndarray:
+    """``w`` times the squared gradient entry ``(area_d a_f)^2`` of each face (blocks of
+    ``blocks`` faces per component), in place; nothing to do on cubes with unit weights."""
+    if aperture is not None:
+        w *= aperture.astype(np.float64) ** 2
+    if any(area != 1.0 for area in face_area):
+        w *= np.repeat(np.square(face_area), blocks)
+    return w
 
 
 def _flux_weighted(system: MacSystem, w: np.ndarray) -> np.ndarray:
     """``w`` times the squared gradient entry of each kept face, in place, so that the
     face-by-face Schur matrix is ``G^T diag(w) G``: the aperture of a cut-cell face and
-    the face area ``1 / r_d`` of anisotropic cells (1 on cubes with unit weights, where
-    nothing changes)."""
-    scale = _row_scale(system.G)
-    if np.any(scale != 1.0):
-        w *= scale**2
-    return w
+    the face area ``1 / r_d`` of anisotropic cells (:attr:`MacSystem.face_area`)."""
+    return _gradient_squared(w, system.aperture, system.face_area, system.n_u_blocks)
 
 
 def _face_groups(system: MacSystem, W: np.ndarray) -> list[tuple]:
     """(left cells, right cells, weights, block sizes) of the kept faces and, with their
-    exact ``a^2 / D``, the eliminated ones (:class:`flowup.flow.mac.Eliminated`)."""
+    exact ``g^2 / D``, the eliminated ones (:class:`flowup.flow.mac.Eliminated`)."""
     groups = [(*system.face_cells, W, system.n_u_blocks)]
     el = system.eliminated
     if el is not None and el.diagonal.size:
-        w_e = 1.0 / el.diagonal
-        scale = _row_scale(el.gradient)
-        if np.any(scale != 1.0):
-            w_e *= scale**2
+        w_e = _gradient_squared(1.0 / el.diagonal, el.aperture, system.face_area,
+                                el.n_blocks)
         groups.append((*el.face_cells, w_e, el.n_blocks))
     return groups
 
