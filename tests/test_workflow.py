@@ -451,6 +451,40 @@ def test_paper_overlay_dry_runs(tmp_path):
         assert f"results/{case}/fit/table.csv" in text
 
 
+
+
+def test_converged_overlay_dry_runs(tmp_path):
+    """config/converged.yaml over paper.yaml: every case on the cut-cell boundary at half
+    the paper's grid with the eq19 upscaling, A's snapshot 01 again at the paper's 200^3 as
+    its Richardson check, and no conventions comparison (cut cells refuse the hybge-flow3d
+    formula)."""
+    from flowup.config import load_configs, resolve_cases
+
+    layers = [ROOT / "config" / n for n in ("cases.yaml", "paper.yaml", "converged.yaml")]
+    cases = resolve_cases(load_configs(layers))
+    for name, case in cases.items():
+        assert case["flow"]["boundary"] == "cutcell", name
+        assert case["pore"]["grid_n"] == 100 and case["upscale"]["formula"] == "eq19", name
+        assert case["dem"]["box_length"] == pytest.approx(1e-2), name  # the paper's size
+    assert cases["A"]["richardson"]["snapshots"] == ["01"]
+    assert cases["A"]["richardson"]["ratio"] == 2.0
+    assert not cases["A"]["comparison"]["snapshots"]
+    copy_workflow(tmp_path)
+    for layer in layers:
+        shutil.copy2(layer, tmp_path / "config" / layer.name)
+    out = subprocess.run([SNAKEMAKE, "-n", "--cores", "2", "--configfile", "config/paper.yaml",
+                          "config/converged.yaml"], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-3000:]
+    text = out.stdout + out.stderr
+    # 321 of the main chain and 3 of the Richardson grid; the snapshot is an input of every
+    # cut-cell solve
+    assert re.search(r"^flow_stokes\s+324", text, re.M)
+    assert re.search(r"^richardson_estimate\s+1", text, re.M)
+    assert "/comparison/" not in text
+    stokes = re.findall(r"^rule flow_stokes:\n\s+input: (.+)$", text, re.M)
+    assert stokes and all("/dem/snap_" in line for line in stokes)
+    assert any("/richardson/n200/" in line for line in stokes)
 @pytest.mark.parametrize("comparison", [{"snapshots": ["01"]},
                                         {"snapshots": ["01", "02"], "grid_n": 64}])
 def test_disk_plan_lists_what_the_dag_makes(tmp_path, comparison):
