@@ -485,6 +485,15 @@ def test_converged_overlay_dry_runs(tmp_path):
     stokes = re.findall(r"^rule flow_stokes:\n\s+input: (.+)$", text, re.M)
     assert stokes and all("/dem/snap_" in line for line in stokes)
     assert any("/richardson/n200/" in line for line in stokes)
+    # the run's merged config comes first: `flowup status` counts against it from the start
+    priority = {int(p) for rule, p in re.findall(
+        r"^rule (\w+):\n(?:\s+\w+: .*\n)*?\s+priority: (\d+)$", text, re.M)
+        if rule != "report_config"}
+    ours = re.search(r"^rule report_config:\n(?:\s+\w+: .*\n)*?\s+priority: (\d+)$", text,
+                     re.M)
+    assert ours and int(ours.group(1)) > max(priority), (ours, max(priority))
+
+
 @pytest.mark.parametrize("comparison", [{"snapshots": ["01"]},
                                         {"snapshots": ["01", "02"], "grid_n": 64}])
 def test_disk_plan_lists_what_the_dag_makes(tmp_path, comparison):

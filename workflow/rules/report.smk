@@ -274,9 +274,11 @@ rule report_biot_compare:
 
 rule report_config:
     """results/config.yaml: the merged config of the run (every --configfile layer and
-    --config key), which `flowup status` reads for its expected counts."""
+    --config key), which `flowup status` reads for its expected counts: first of all jobs,
+    so that during a run with overlays or run_cases the status already counts against them."""
     output:
         f"{RESULTS}/config.yaml",
+    priority: DEM_PRIORITY + 1
     params:
         # the text itself: a changed config rewrites the file (Snakemake's params trigger)
         text=fcfg.run_config_text(
