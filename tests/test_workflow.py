@@ -451,8 +451,6 @@ def test_paper_overlay_dry_runs(tmp_path):
         assert f"results/{case}/fit/table.csv" in text
 
 
-
-
 def test_converged_overlay_dry_runs(tmp_path):
     """config/converged.yaml over paper.yaml: every case on the cut-cell boundary at half
     the paper's grid with the eq19 upscaling, A's snapshot 01 again at the paper's 200^3 as
