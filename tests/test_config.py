@@ -1,6 +1,7 @@
 """Config validation: schema + cross-field checks, every error naming case and key."""
 
 import copy
+import json
 from pathlib import Path
 
 import pytest
@@ -161,6 +162,24 @@ def test_validate_cli(tmp_path, cfg, capsys):
     broken.write_text("cases: [unclosed")
     assert main([str(broken)]) == 1
     assert "not valid YAML" in capsys.readouterr().err
+
+
+def test_validate_cli_layers_overlays(tmp_path, capsys):
+    """Overlays merge into the first file in order, as with snakemake --configfile; an
+    error names every layer."""
+    layers = [str(ROOT / "config" / n) for n in ("cases.yaml", "paper.yaml", "converged.yaml")]
+    assert main(layers) == 0
+    cases = json.loads(capsys.readouterr().out)
+    assert cases["A"]["pore"]["grid_n"] == 100 and cases["A"]["flow"]["boundary"] == "cutcell"
+    assert main(layers[:2] + ["--quiet"]) == 0
+    assert "6 cases OK" in capsys.readouterr().out
+    # cutcell on the paper profile without its eq19 formula: refused, every layer named
+    cutcell = tmp_path / "cutcell.yaml"
+    cutcell.write_text(yaml.safe_dump({"defaults": {"flow": {"boundary": "cutcell"}}}))
+    assert main(layers[:2] + [str(cutcell)]) == 1
+    err = capsys.readouterr().err
+    assert "cases.yaml + " in err and "paper.yaml + " in err and "cutcell.yaml" in err
+    assert "eq19" in err
 
 
 def test_viewable_defaults_from_schema_and_overrides():

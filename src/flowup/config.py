@@ -636,20 +636,25 @@ def _plain(value: Any) -> Any:
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(
         prog="flowup validate",
-        description="Validate a cases.yaml and print the resolved cases as JSON.",
+        description="Validate a cases.yaml, with any overlays layered on it, and print the "
+        "resolved cases as JSON.",
     )
-    parser.add_argument("config", nargs="?", default="config/cases.yaml")
+    parser.add_argument("config", nargs="*", default=["config/cases.yaml"],
+                        help="a cases.yaml, then overlays merged into it in order as by "
+                        "snakemake --configfile (default config/cases.yaml), e.g. "
+                        "config/cases.yaml config/paper.yaml config/converged.yaml")
     parser.add_argument("--quiet", action="store_true", help="only report errors")
     args = parser.parse_args(argv)
+    names = " + ".join(str(p) for p in args.config)
     try:
-        cases = resolve_cases(load_config(args.config))
+        cases = resolve_cases(load_configs(args.config))
     except ConfigError as exc:
-        print(f"error: {args.config}: {exc}", file=sys.stderr)
+        print(f"error: {names}: {exc}", file=sys.stderr)
         return 1
     if not args.quiet:
         print(json.dumps(cases, indent=2, sort_keys=True))
     else:
-        print(f"{args.config}: {len(cases)} cases OK ({', '.join(cases)})")
+        print(f"{names}: {len(cases)} cases OK ({', '.join(cases)})")
     return 0
 
 
