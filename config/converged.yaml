@@ -1,7 +1,8 @@
 # Grid-converged K at the paper's size, layered over config/paper.yaml:
 #   snakemake --cores 2 --configfile config/paper.yaml config/converged.yaml
 # The cut-cell boundary (exact sphere walls, pressure cells and open faces from the DEM
-# spheres; docs/flow.md "Cut-cell continuity") on half the paper's grid: on the paper-size
+# spheres; docs/flow.md "Cut-cell continuity") on half the paper's grid (C: the same voxels
+# per diameter, 126^3): on the paper-size
 # case A its K11 at 100^3 (4.5 voxels per diameter) lies 0.2-1.2 % below its 200^3 value
 # at all 19 load levels, where the staircase K11 at 200^3 is still ~10 % high, and a 100^3
 # solve takes ~1/4 of the time and memory of a staircase 200^3 one (docs/flow.md, "Over
@@ -22,3 +23,9 @@ cases:
     richardson: {snapshots: ["01"], ratio: 2.0}
     # the conventions comparison needs the hybge-flow3d formula, which cut cells cannot use
     comparison: {snapshots: []}
+  C:
+    # C's spheres are 0.794 times A's: 100^3 gives it 3.6 voxels per diameter, where its K
+    # lay 3.4-3.7 % below 200^3 (snapshot 01, measured 2026-12-24); 126^3 gives it A's 4.5
+    # voxels per diameter, and the same check: snapshot 01 again at round(126 x 1.5873) = 200
+    pore: {grid_n: 126}
+    richardson: {snapshots: ["01"], ratio: 1.5873}

@@ -453,19 +453,24 @@ def test_paper_overlay_dry_runs(tmp_path):
 
 def test_converged_overlay_dry_runs(tmp_path):
     """config/converged.yaml over paper.yaml: every case on the cut-cell boundary at half
-    the paper's grid with the eq19 upscaling, A's snapshot 01 again at the paper's 200^3 as
-    its Richardson check, and no conventions comparison (cut cells refuse the hybge-flow3d
+    the paper's grid (C, whose spheres are 0.794 times A's, at A's voxels per diameter) with
+    the eq19 upscaling, A's and C's snapshot 01 again at the paper's 200^3 as their
+    Richardson checks, and no conventions comparison (cut cells refuse the hybge-flow3d
     formula)."""
-    from flowup.config import load_configs, resolve_cases
+    from flowup.config import load_configs, resolve_cases, richardson_grid_n
 
     layers = [ROOT / "config" / n for n in ("cases.yaml", "paper.yaml", "converged.yaml")]
     cases = resolve_cases(load_configs(layers))
     for name, case in cases.items():
         assert case["flow"]["boundary"] == "cutcell", name
-        assert case["pore"]["grid_n"] == 100 and case["upscale"]["formula"] == "eq19", name
+        assert case["upscale"]["formula"] == "eq19", name
         assert case["dem"]["box_length"] == pytest.approx(1e-2), name  # the paper's size
-    assert cases["A"]["richardson"]["snapshots"] == ["01"]
-    assert cases["A"]["richardson"]["ratio"] == 2.0
+        # voxels per diameter: A's 100 cells on C's radii scaled by radius_scale
+        scale = case["dem"]["radius_scale"] / cases["A"]["dem"]["radius_scale"]
+        assert case["pore"]["grid_n"] * scale == pytest.approx(100, abs=0.1), name
+    for name in ("A", "C"):
+        assert cases[name]["richardson"]["snapshots"] == ["01"], name
+        assert richardson_grid_n(cases[name]) == 200, name
     assert not cases["A"]["comparison"]["snapshots"]
     copy_workflow(tmp_path)
     for layer in layers:
@@ -475,10 +480,10 @@ def test_converged_overlay_dry_runs(tmp_path):
                          text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
     text = out.stdout + out.stderr
-    # 321 of the main chain and 3 of the Richardson grid; the snapshot is an input of every
+    # 321 of the main chain and 3 on each Richardson grid; the snapshot is an input of every
     # cut-cell solve
-    assert re.search(r"^flow_stokes\s+324", text, re.M)
-    assert re.search(r"^richardson_estimate\s+1", text, re.M)
+    assert re.search(r"^flow_stokes\s+327", text, re.M)
+    assert re.search(r"^richardson_estimate\s+2", text, re.M)
     assert "/comparison/" not in text
     stokes = re.findall(r"^rule flow_stokes:\n\s+input: (.+)$", text, re.M)
     assert stokes and all("/dem/snap_" in line for line in stokes)
