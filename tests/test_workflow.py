@@ -465,7 +465,7 @@ def test_converged_overlay_dry_runs(tmp_path):
         assert case["flow"]["boundary"] == "cutcell", name
         assert case["upscale"]["formula"] == "eq19", name
         assert case["dem"]["box_length"] == pytest.approx(1e-2), name  # the paper's size
-        # voxels per diameter: A's 100 cells on C's radii scaled by radius_scale
+        # the same voxels per diameter in every case: grid_n x radius (relative to A's)
         scale = case["dem"]["radius_scale"] / cases["A"]["dem"]["radius_scale"]
         assert case["pore"]["grid_n"] * scale == pytest.approx(100, abs=0.1), name
     for name in ("A", "C"):
