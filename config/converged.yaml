@@ -26,6 +26,6 @@ cases:
   C:
     # C's spheres are 0.794 times A's: 100^3 gives it 3.6 voxels per diameter, where its K
     # lay 3.4-3.7 % below 200^3 (snapshot 01, measured 2026-12-24); 126^3 gives it A's 4.5
-    # voxels per diameter, and the same check: snapshot 01 again at round(126 x 1.5873) = 200
+    # voxels per diameter, and the same check as A's: snapshot 01 again at 200^3
     pore: {grid_n: 126}
-    richardson: {snapshots: ["01"], ratio: 1.5873}
+    richardson: {snapshots: ["01"], grid_n: 200}

@@ -202,6 +202,22 @@ def test_richardson_snapshots_must_exist():
         resolve_cases(cfg)
 
 
+def test_richardson_fine_grid_given_directly():
+    from flowup.config import richardson_grid_n
+
+    cfg = yaml.safe_load((ROOT / "config" / "cases.yaml").read_text())
+    n = cfg["profiles"]["quick"]["grid_n"]
+    cfg["cases"]["B1"]["richardson"] = {"snapshots": ["01"], "grid_n": n + n // 2 + 1}
+    assert richardson_grid_n(resolve_cases(cfg)["B1"]) == n + n // 2 + 1  # not 2 n
+    cfg["cases"]["B1"]["richardson"]["grid_n"] = n + 1
+    with pytest.raises(ConfigError, match=r"case 'B1', key 'richardson.grid_n': fine grid "
+                       rf"{n + 1}\^3 is less than 1.25 times pore.grid_n \({n}\)"):
+        resolve_cases(cfg)
+    cfg["cases"]["B1"]["richardson"]["grid_n"] = 1025
+    with pytest.raises(ConfigError, match=r"key 'richardson.grid_n'"):
+        resolve_cases(cfg)
+
+
 def test_richardson_is_per_case_not_inherited():
     cfg = yaml.safe_load((ROOT / "config" / "cases.yaml").read_text())
     cases = resolve_cases(cfg)

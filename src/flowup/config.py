@@ -352,7 +352,17 @@ def check_boundary(case: dict[str, Any]) -> None:
 
 
 def richardson_grid_n(case: dict[str, Any]) -> int:
-    """Cells per side of the fine grid of a case's Richardson study."""
+    """Cells per side of the fine grid of a case's Richardson study: ``richardson.grid_n``
+    when set, else ``round(pore.grid_n * richardson.ratio)``.
+
+    >>> richardson_grid_n({"pore": {"grid_n": 126}, "richardson": {"ratio": 2.0}})
+    252
+    >>> richardson_grid_n({"pore": {"grid_n": 126}, "richardson": {"ratio": 2.0, "grid_n": 200}})
+    200
+    """
+    fine = case["richardson"].get("grid_n")
+    if fine is not None:
+        return int(fine)
     return int(round(case["pore"]["grid_n"] * case["richardson"]["ratio"]))
 
 
@@ -441,11 +451,17 @@ def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
                 f"case {case['name']!r}, key 'richardson.snapshots': {snap!r} is not a snapshot "
                 f"of this case; it has {known}"
             )
-    if rich["snapshots"] and richardson_grid_n(case) > 1024:
-        raise ConfigError(
-            f"case {case['name']!r}, key 'richardson.ratio': fine grid "
-            f"{richardson_grid_n(case)}^3 exceeds 1024 cells per side"
-        )
+    if not rich["snapshots"]:
+        return
+    key = "richardson.ratio" if rich.get("grid_n") is None else "richardson.grid_n"
+    fine, coarse = richardson_grid_n(case), int(case["pore"]["grid_n"])
+    if fine > 1024:
+        raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 exceeds "
+                          "1024 cells per side")
+    # richardson.ratio's floor: closer grids give no usable estimate
+    if rich.get("grid_n") is not None and fine < 1.25 * coarse:
+        raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 is less "
+                          f"than 1.25 times pore.grid_n ({coarse})")
 
 
 def kept_snapshots(case: dict[str, Any], cases: dict[str, dict]) -> list[str]:

@@ -226,7 +226,13 @@ $defs:
         default: []
         description: "snapshot ids (as in results/<case>/dem/snap_<id>.h5, e.g. '01', '05r2')"
       ratio: {type: number, minimum: 1.25, maximum: 4, default: 2.0,
-              description: "h_coarse / h_fine; the fine grid has round(grid_n * ratio) cells per side"}
+              description: "h_coarse / h_fine; the fine grid has round(grid_n * ratio) cells per side (unless richardson.grid_n is set)"}
+      grid_n:
+        type: ["null", integer]
+        minimum: 16
+        maximum: 1024
+        default: null
+        description: "cells per side of the fine grid, in place of round(pore.grid_n * ratio) (null = from ratio); at least 1.25 times pore.grid_n"
       order: {type: number, exclusiveMinimum: 0, maximum: 4, default: 1.0,
               description: "assumed order p of K in the voxel size (voxelized packings: ~1, docs/upscale.md)"}
 
