@@ -241,3 +241,14 @@ def test_table2_labels_a_case_solved_along_some_axes(paper_dir):
     assert [r[0] for r in table.rows] == ["A (mean of K11)", "B1"]
     assert "solved only those axes" in table.caption
     assert "solved only" not in ck_comparison({"A": fit}, ref.ck).caption
+
+
+def test_summary_names_the_shipped_reference_without_a_machine_path(tmp_path, paper_dir):
+    from flowup.report.paper import shipped_reference_dir
+
+    t = paper_table(S.table_frame("A"))
+    shipped = build_summary({"A": t}, {}, load_reference(shipped_reference_dir())).to_markdown()
+    assert "| paper reference | shipped with flowup (flowup/data/paper) |" in shipped
+    assert str(shipped_reference_dir()) not in shipped
+    own = build_summary({"A": t}, {}, load_reference(paper_dir)).to_markdown()
+    assert f"| paper reference | {paper_dir} |" in own

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import html
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -20,7 +22,7 @@ import pandas as pd
 from flowup.biot.io import BiotMetrics
 from flowup.fit.carman_kozeny import CKFit
 from flowup.report.data import K_DIAG, KMEAN_PAPER, PAPER_SUFFIX
-from flowup.report.paper import LAMBDA0, PAPER_NOTES, PaperReference
+from flowup.report.paper import LAMBDA0, PAPER_NOTES, PaperReference, shipped_reference_dir
 
 KU = "Pa⁻¹ s⁻¹ cm²"
 DASH = "—"
@@ -555,9 +557,21 @@ def build_summary(
     doc.add(Heading(1, "Provenance"))
     prov = dict(provenance or {})
     if paper.directory is not None:
-        prov.setdefault("paper reference", str(paper.directory))
+        prov.setdefault("paper reference", reference_label(paper.directory))
     doc.add(Table(("key", "value"), tuple((str(k), str(v)) for k, v in prov.items())))
     return doc
+
+
+def reference_label(directory: str | os.PathLike) -> str:
+    """How the summary names the paper's tables: the shipped ones by their place in the
+    package (no machine's path in a summary that may be committed), others as given.
+
+    >>> reference_label(shipped_reference_dir())
+    'shipped with flowup (flowup/data/paper)'
+    """
+    if Path(directory).resolve() == shipped_reference_dir().resolve():
+        return "shipped with flowup (flowup/data/paper)"
+    return str(directory)
 
 
 def kmean_ratio(table: pd.DataFrame, paper_rows: pd.DataFrame) -> pd.Series:
