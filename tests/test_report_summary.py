@@ -243,7 +243,7 @@ def test_table2_labels_a_case_solved_along_some_axes(paper_dir):
     assert "solved only" not in ck_comparison({"A": fit}, ref.ck).caption
 
 
-def test_summary_names_the_shipped_reference_without_a_machine_path(tmp_path, paper_dir):
+def test_summary_names_the_shipped_reference_without_a_machine_path(paper_dir):
     from flowup.report.paper import shipped_reference_dir
 
     t = paper_table(S.table_frame("A"))
