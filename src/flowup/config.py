@@ -453,13 +453,14 @@ def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
             )
     if not rich["snapshots"]:
         return
-    key = "richardson.ratio" if rich.get("grid_n") is None else "richardson.grid_n"
+    given = rich.get("grid_n") is not None
+    key = "richardson.grid_n" if given else "richardson.ratio"
     fine, coarse = richardson_grid_n(case), int(case["pore"]["grid_n"])
     if fine > 1024:
         raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 exceeds "
                           "1024 cells per side")
-    # richardson.ratio's floor: closer grids give no usable estimate
-    if rich.get("grid_n") is not None and fine < 1.25 * coarse:
+    # the schema's floor of richardson.ratio: closer grids give no usable estimate
+    if given and fine < 1.25 * coarse:
         raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 is less "
                           f"than 1.25 times pore.grid_n ({coarse})")
 
