@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import functools
 import json
 import re
 import sys
@@ -459,10 +460,22 @@ def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
     if fine > 1024:
         raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 exceeds "
                           "1024 cells per side")
-    # the schema's floor of richardson.ratio: closer grids give no usable estimate
-    if given and fine < 1.25 * coarse:
+    # the floor of richardson.ratio, read from the schema: closer grids give no usable
+    # estimate
+    floor = _richardson_ratio_floor()
+    if given and fine < floor * coarse:
         raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 is less "
-                          f"than 1.25 times pore.grid_n ({coarse})")
+                          f"than {floor:g} times pore.grid_n ({coarse})")
+
+
+@functools.lru_cache(maxsize=1)
+def _richardson_ratio_floor() -> float:
+    """The schema's ``minimum`` of ``richardson.ratio`` (one place for the floor).
+
+    >>> _richardson_ratio_floor()
+    1.25
+    """
+    return float(load_schema()["$defs"]["richardson"]["properties"]["ratio"]["minimum"])
 
 
 def kept_snapshots(case: dict[str, Any], cases: dict[str, dict]) -> list[str]:
