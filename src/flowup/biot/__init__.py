@@ -14,42 +14,19 @@ terzaghi(...)                                       series solution for verifica
 I/O lives in :mod:`flowup.biot.io` (``write_result``, ``read_result``).
 """
 
-from flowup.biot.analytic import terzaghi
-from flowup.biot.params import BiotParameters, PicardOptions, SourceTerm
-from flowup.biot.permeability import (
-    CarmanKozenyPermeability,
-    ConstantPermeability,
-    PermeabilityModel,
-    TablePermeability,
-)
-from flowup.biot.solver import (
-    BiotResult,
-    assemble_three_field,
-    grid,
-    metrics,
-    simulate,
-    source_profile,
-    transmissibilities,
-)
-from flowup.biot.study import Study, StudyError, load_study
+from flowup._lazy import attach
 
-__all__ = [
-    "BiotParameters",
-    "BiotResult",
-    "CarmanKozenyPermeability",
-    "ConstantPermeability",
-    "PermeabilityModel",
-    "PicardOptions",
-    "SourceTerm",
-    "Study",
-    "StudyError",
-    "TablePermeability",
-    "assemble_three_field",
-    "grid",
-    "load_study",
-    "metrics",
-    "simulate",
-    "source_profile",
-    "terzaghi",
-    "transmissibilities",
-]
+# imported on first use (flowup._lazy): a job imports only what it uses
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "flowup.biot.analytic": ["terzaghi"],
+    "flowup.biot.params": ["BiotParameters", "PicardOptions", "SourceTerm"],
+    "flowup.biot.permeability": [
+        "CarmanKozenyPermeability", "ConstantPermeability", "PermeabilityModel",
+        "TablePermeability",
+    ],
+    "flowup.biot.solver": [
+        "BiotResult", "assemble_three_field", "grid", "metrics", "simulate",
+        "source_profile", "transmissibilities",
+    ],
+    "flowup.biot.study": ["Study", "StudyError", "load_study"],
+})

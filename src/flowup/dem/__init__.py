@@ -15,46 +15,29 @@ Stage targets (I/O): :func:`write_packing`, :func:`prepare`, :func:`run_level`,
 :func:`write_removal_sets`, :func:`remove_spheres`.
 """
 
-from flowup.dem.deck import (
-    DeckError,
-    data_file,
-    deck_params,
-    rayleigh_time,
-    render_deck,
-    wall_plates,
-)
-from flowup.dem.geometry import (
-    coordination_number,
-    lens_volume,
-    monte_carlo_solid_fraction,
-    porosity,
-    solid_volume,
-)
-from flowup.dem.liggghts import (
-    LiggghtsError,
-    check_log,
-    parse_state,
-    parse_thermo,
-    read_dump,
-    run_deck,
-)
-from flowup.dem.packing import Packing, generate_packing, loglinear_cdf, loglinear_radii
-from flowup.dem.removal import nested_removal_sets
-from flowup.dem.snapshot import Snapshot, read_snapshot, write_snapshot
-from flowup.dem.stage import (
-    DemError,
-    prepare,
-    remove_spheres,
-    run_level,
-    write_packing,
-    write_removal_sets,
-)
+from flowup._lazy import attach
 
-__all__ = [
-    "DeckError", "DemError", "LiggghtsError", "Packing", "Snapshot", "check_log",
-    "coordination_number", "data_file", "deck_params", "generate_packing", "lens_volume",
-    "loglinear_cdf", "loglinear_radii", "monte_carlo_solid_fraction", "nested_removal_sets",
-    "parse_state", "parse_thermo", "porosity", "prepare", "rayleigh_time", "read_dump",
-    "read_snapshot", "remove_spheres", "render_deck", "run_deck", "run_level", "solid_volume",
-    "wall_plates", "write_packing", "write_removal_sets", "write_snapshot",
-]
+# imported on first use (flowup._lazy): a job imports only what it uses
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "flowup.dem.deck": [
+        "DeckError", "data_file", "deck_params", "rayleigh_time", "render_deck",
+        "wall_plates",
+    ],
+    "flowup.dem.geometry": [
+        "coordination_number", "lens_volume", "monte_carlo_solid_fraction", "porosity",
+        "solid_volume",
+    ],
+    "flowup.dem.liggghts": [
+        "LiggghtsError", "check_log", "parse_state", "parse_thermo", "read_dump",
+        "run_deck",
+    ],
+    "flowup.dem.packing": [
+        "Packing", "generate_packing", "loglinear_cdf", "loglinear_radii",
+    ],
+    "flowup.dem.removal": ["nested_removal_sets"],
+    "flowup.dem.snapshot": ["Snapshot", "read_snapshot", "write_snapshot"],
+    "flowup.dem.stage": [
+        "DemError", "prepare", "remove_spheres", "run_level", "write_packing",
+        "write_removal_sets",
+    ],
+})

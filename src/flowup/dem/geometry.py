@@ -14,7 +14,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 
 def contact_pairs(
@@ -41,6 +40,8 @@ def contact_pairs(
     if rad.size < 2:
         empty = np.empty(0, dtype=np.int64)
         return empty, empty, np.empty(0)
+    from scipy.spatial import cKDTree  # here: readers of DEM snapshots skip scipy.spatial
+
     tree = cKDTree(pos)
     pairs = tree.query_pairs(2.0 * float(rad.max()), output_type="ndarray")
     if pairs.size == 0:
@@ -196,6 +197,8 @@ def monte_carlo_solid_fraction(positions: np.ndarray, radii: np.ndarray, box_lo:
     rad = np.asarray(radii, float)
     lo, hi = np.asarray(box_lo, float), np.asarray(box_hi, float)
     pts = rng.uniform(lo, hi, size=(int(n_points), 3))
+    from scipy.spatial import cKDTree
+
     tree = cKDTree(pos)
     hit = np.zeros(len(pts), dtype=bool)
     for k, cand in enumerate(tree.query_ball_point(pts, float(rad.max()))):

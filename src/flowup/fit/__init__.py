@@ -13,45 +13,17 @@ I/O lives in :mod:`flowup.fit.io` (``build_table``, ``write_table``, ``read_tabl
 ``write_fit``).  See ``docs/fit.md``.
 """
 
-from flowup.fit.carman_kozeny import (
-    COMPONENTS,
-    CKFit,
-    CKFitSet,
-    PowerLawFit,
-    ReferenceState,
-    fit_carman_kozeny,
-    fit_power_law,
-    fit_table,
-    mean_diagonal,
-    reference_state,
-    solved_components,
-    usable_rows,
-)
-from flowup.fit.lookup import (
-    PermeabilityExtrapolationWarning,
-    PermeabilityTable,
-    isotonic_increasing,
-)
-from flowup.fit.units import PAPER_UNITS, SI_UNITS, from_paper_units, to_paper_units
+from flowup._lazy import attach
 
-__all__ = [
-    "COMPONENTS",
-    "CKFit",
-    "CKFitSet",
-    "PAPER_UNITS",
-    "PermeabilityExtrapolationWarning",
-    "PermeabilityTable",
-    "PowerLawFit",
-    "ReferenceState",
-    "SI_UNITS",
-    "fit_carman_kozeny",
-    "fit_power_law",
-    "fit_table",
-    "from_paper_units",
-    "isotonic_increasing",
-    "mean_diagonal",
-    "reference_state",
-    "to_paper_units",
-    "solved_components",
-    "usable_rows",
-]
+# imported on first use (flowup._lazy): a job imports only what it uses
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "flowup.fit.carman_kozeny": [
+        "COMPONENTS", "CKFit", "CKFitSet", "PowerLawFit", "ReferenceState",
+        "fit_carman_kozeny", "fit_power_law", "fit_table", "mean_diagonal",
+        "reference_state", "solved_components", "usable_rows",
+    ],
+    "flowup.fit.lookup": [
+        "PermeabilityExtrapolationWarning", "PermeabilityTable", "isotonic_increasing",
+    ],
+    "flowup.fit.units": ["PAPER_UNITS", "SI_UNITS", "from_paper_units", "to_paper_units"],
+})

@@ -16,30 +16,21 @@ Grid conventions are documented in :class:`StokesResult` and :mod:`flowup.flow.m
 the artifact I/O lives in :mod:`flowup.flow.io`; the design in ``docs/flow.md``.
 """
 
-from flowup.flow.mac import WALL_TREATMENTS
-from flowup.flow.solver import (
-    SOLVER_DEFAULTS,
-    StokesMemoryError,
-    StokesResult,
-    cell_centred_velocity,
-    conductivity_column,
-    count_unknowns,
-    estimate_memory_bytes,
-    permeability_periodic,
-    solve_periodic,
-    solve_stokes,
-)
+from flowup._lazy import attach
 
-__all__ = [
-    "SOLVER_DEFAULTS",
-    "WALL_TREATMENTS",
-    "StokesMemoryError",
-    "StokesResult",
-    "cell_centred_velocity",
-    "conductivity_column",
-    "count_unknowns",
-    "estimate_memory_bytes",
-    "permeability_periodic",
-    "solve_periodic",
-    "solve_stokes",
-]
+# imported on first use (flowup._lazy): a job that reads flow artifacts needs no solver
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "flowup.flow.mac": ["WALL_TREATMENTS"],
+    "flowup.flow.result": ["StokesResult"],
+    "flowup.flow.solver": [
+        "SOLVER_DEFAULTS",
+        "StokesMemoryError",
+        "cell_centred_velocity",
+        "conductivity_column",
+        "count_unknowns",
+        "estimate_memory_bytes",
+        "permeability_periodic",
+        "solve_periodic",
+        "solve_stokes",
+    ],
+})

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from flowup.flow.solver import StokesResult
+from flowup.flow.result import StokesResult
 from flowup.flow.summary import FlowSlice, StokesSummary, summarize
 from flowup.io import ArtifactError, read_artifact, write_artifact, write_atomic
 from flowup.pore.io import voxel_size_of

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from flowup.flow.solver import StokesResult
+from flowup.flow.result import StokesResult
 
 
 @dataclass(frozen=True)

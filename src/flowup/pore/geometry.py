@@ -34,7 +34,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.ndimage as ndi
 
 from flowup.pore.voxelize import round_half_up
 
@@ -154,6 +153,8 @@ def connect_sample(
     where = f"{label}: " if label else ""
     if not arr.any():
         raise PoreGeometryError(f"{where}the sample has no fluid cell (all solid)")
+    import scipy.ndimage as ndi  # here, not at the top: readers of pore artifacts skip it
+
     # default structure of ndi.label in 3D is the 6-neighbourhood (shared faces)
     lab, n = ndi.label(arr)
     inlet = _face_labels(lab, axis, 0)

@@ -14,14 +14,10 @@ File-level drivers for the workflow scripts (:mod:`flowup.report.build`): ``make
 See ``docs/figures.md``.
 """
 
-from flowup.report.data import read_case_fit, read_case_table, read_solves, to_paper
-from flowup.report.paper import find_reference_dir, load_reference
+from flowup._lazy import attach
 
-__all__ = [
-    "find_reference_dir",
-    "load_reference",
-    "read_case_fit",
-    "read_case_table",
-    "read_solves",
-    "to_paper",
-]
+# imported on first use (flowup._lazy): a job imports only what it uses
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "flowup.report.data": ["read_case_fit", "read_case_table", "read_solves", "to_paper"],
+    "flowup.report.paper": ["find_reference_dir", "load_reference"],
+})

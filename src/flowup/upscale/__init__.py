@@ -5,34 +5,14 @@ Unit conversion to the paper's tables: :func:`flowup.fit.units.to_paper_units` (
 here; it is the only implementation). Decisions in ``docs/upscale.md``.
 """
 
-from flowup.fit.units import to_paper_units
-from flowup.upscale.darcy import (
-    Conductivity,
-    DarcyAverages,
-    SolveFields,
-    Upscaled,
-    UpscaleError,
-    bisect,
-    cell_velocity,
-    conductivity,
-    darcy_averages,
-    inset_box,
-    inset_cells,
-    upscale,
-)
+from flowup._lazy import attach
 
-__all__ = [
-    "Conductivity",
-    "DarcyAverages",
-    "SolveFields",
-    "UpscaleError",
-    "Upscaled",
-    "bisect",
-    "cell_velocity",
-    "conductivity",
-    "darcy_averages",
-    "inset_box",
-    "inset_cells",
-    "to_paper_units",
-    "upscale",
-]
+# imported on first use (flowup._lazy): a job imports only what it uses
+__getattr__, __dir__, __all__ = attach(__name__, {
+    "flowup.fit.units": ["to_paper_units"],
+    "flowup.upscale.darcy": [
+        "Conductivity", "DarcyAverages", "SolveFields", "Upscaled", "UpscaleError",
+        "bisect", "cell_velocity", "conductivity", "darcy_averages", "inset_box",
+        "inset_cells", "upscale",
+    ],
+})
