@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import functools
 import json
 import re
 import sys
@@ -254,9 +253,10 @@ def resolve_cases(config: dict[str, Any], schema: dict[str, Any] | None = None) 
     # the stage keys governed by `conventions` are filled only now, so that a base case's
     # *unset* key does not reach its children as if it had been given
     out = {n: apply_conventions(resolved[n]) for n in cases}
+    ratio_floor = float(schema["$defs"]["richardson"]["properties"]["ratio"]["minimum"])
     for case in out.values():
         check_boundary(case)
-        check_richardson(case, out)
+        check_richardson(case, out, ratio_floor)
         check_comparison(case, out)
         check_keep_fields(case, out)
     return select_cases(out, config.get("run_cases"))
@@ -442,8 +442,13 @@ def conductivity_chain(case: dict[str, Any], conventions: str, grid_n: int,
     return f"comparison/{conventions}/n{int(grid_n)}/"
 
 
-def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
-    """The Richardson snapshots must be snapshots of the case; the fine grid must fit."""
+def check_richardson(case: dict[str, Any], cases: dict[str, dict],
+                     ratio_floor: float) -> None:
+    """The Richardson snapshots must be snapshots of the case; the fine grid must fit.
+
+    ``ratio_floor`` is the schema's minimum of ``richardson.ratio``; a ``richardson.grid_n``
+    given directly must keep that ratio to ``pore.grid_n`` too.
+    """
     rich = case["richardson"]
     known = [s.snap for s in snapshots(case, cases)]
     for snap in rich["snapshots"]:
@@ -460,22 +465,10 @@ def check_richardson(case: dict[str, Any], cases: dict[str, dict]) -> None:
     if fine > 1024:
         raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 exceeds "
                           "1024 cells per side")
-    # the floor of richardson.ratio, read from the schema: closer grids give no usable
-    # estimate
-    floor = _richardson_ratio_floor()
-    if given and fine < floor * coarse:
+    # closer grids give no usable estimate
+    if given and fine < ratio_floor * coarse:
         raise ConfigError(f"case {case['name']!r}, key {key!r}: fine grid {fine}^3 is less "
-                          f"than {floor:g} times pore.grid_n ({coarse})")
-
-
-@functools.lru_cache(maxsize=1)
-def _richardson_ratio_floor() -> float:
-    """The schema's ``minimum`` of ``richardson.ratio`` (one place for the floor).
-
-    >>> _richardson_ratio_floor()
-    1.25
-    """
-    return float(load_schema()["$defs"]["richardson"]["properties"]["ratio"]["minimum"])
+                          f"than {ratio_floor:g} times pore.grid_n ({coarse})")
 
 
 def kept_snapshots(case: dict[str, Any], cases: dict[str, dict]) -> list[str]:
