@@ -42,15 +42,11 @@ def attach(package: str, exports: Mapping[str, Sequence[str]]
         raise ValueError(f"{package}: exported names {clash} are also submodules")
 
     def __getattr__(name: str) -> Any:
-        module = where.get(name)
-        if module is None:
-            try:
-                return importlib.import_module(f"{package}.{name}")
-            except ModuleNotFoundError as err:
-                if err.name != f"{package}.{name}":
-                    raise  # the submodule exists but one of its imports is missing
-                raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
-        value = getattr(importlib.import_module(module), name)
+        if name in submodules:
+            return importlib.import_module(f"{package}.{name}")
+        if name not in where:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(where[name]), name)
         setattr(sys.modules[package], name, value)  # later look-ups skip __getattr__
         return value
 
